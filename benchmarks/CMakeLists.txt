@@ -1,0 +1,8 @@
+find_package(benchmark REQUIRED)
+file(GLOB BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(src ${BENCH_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE shape::shape benchmark::benchmark benchmark::benchmark_main)
+  target_compile_definitions(${name} PRIVATE SHAPEKIT_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+endforeach()

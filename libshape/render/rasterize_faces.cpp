@@ -1,0 +1,59 @@
+#include "libshape/render/rasterize_faces.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "libshape/core/error.h"
+
+namespace shape {
+
+std::size_t FaceBuffer::covered_count() const {
+  return static_cast<std::size_t>(std::count_if(face.begin(), face.end(), [](int f) { return f >= 0; }));
+}
+
+FaceBuffer rasterize_faces(const Eigen::MatrixXd& P, const Eigen::MatrixXi& F, int width, int height, double near) {
+  if (width < 1 || height < 1) throw Error("rasterize_faces: image size must be positive");
+  FaceBuffer buf;
+  buf.width = width;
+  buf.height = height;
+  buf.face.assign(static_cast<size_t>(width) * height, -1);
+  buf.depth.assign(static_cast<size_t>(width) * height, std::numeric_limits<float>::infinity());
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    const int i0 = F(f, 0), i1 = F(f, 1), i2 = F(f, 2);
+    if (std::min({i0, i1, i2}) < 0 || std::max({i0, i1, i2}) >= P.rows())
+      throw Error("rasterize_faces: face " + std::to_string(f) + " has an index out of range");
+    const double x0 = P(i0, 0), y0 = P(i0, 1), z0 = P(i0, 2);
+    const double x1 = P(i1, 0), y1 = P(i1, 1), z1 = P(i1, 2);
+    const double x2 = P(i2, 0), y2 = P(i2, 1), z2 = P(i2, 2);
+    if (z0 <= near || z1 <= near || z2 <= near) continue;
+    const double area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0);
+    if (area == 0 || !std::isfinite(area)) continue;
+    const int xmin = std::max(0, static_cast<int>(std::floor(std::min({x0, x1, x2}) - 0.5)));
+    const int xmax = std::min(width - 1, static_cast<int>(std::ceil(std::max({x0, x1, x2}) - 0.5)));
+    const int ymin = std::max(0, static_cast<int>(std::floor(std::min({y0, y1, y2}) - 0.5)));
+    const int ymax = std::min(height - 1, static_cast<int>(std::ceil(std::max({y0, y1, y2}) - 0.5)));
+    const double inv_area = 1.0 / area;
+    const double iz0 = 1.0 / z0, iz1 = 1.0 / z1, iz2 = 1.0 / z2;
+    for (int y = ymin; y <= ymax; ++y) {
+      const double py = y + 0.5;
+      for (int x = xmin; x <= xmax; ++x) {
+        const double px = x + 0.5;
+        // Barycentric weights, sign-normalized so both windings count as inside.
+        const double w0 = ((x1 - px) * (y2 - py) - (x2 - px) * (y1 - py)) * inv_area;
+        const double w1 = ((x2 - px) * (y0 - py) - (x0 - px) * (y2 - py)) * inv_area;
+        const double w2 = 1.0 - w0 - w1;
+        if (w0 < 0 || w1 < 0 || w2 < 0) continue;
+        const float depth = static_cast<float>(1.0 / (w0 * iz0 + w1 * iz1 + w2 * iz2));
+        const size_t idx = static_cast<size_t>(y) * width + x;
+        if (depth < buf.depth[idx]) {
+          buf.depth[idx] = depth;
+          buf.face[idx] = static_cast<int>(f);
+        }
+      }
+    }
+  }
+  return buf;
+}
+
+}  // namespace shape

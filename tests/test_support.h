@@ -1,0 +1,66 @@
+#pragma once
+// Helpers shared by the GoogleTest executables: where the shared data and the CLI are, temporary folders,
+// and running the CLI.
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include <gtest/gtest.h>
+
+namespace shape::test {
+
+inline std::filesystem::path shared_dir() {
+  if (const char* env = std::getenv("SHAPEKIT_SHARED_DIR")) return env;
+  return SHAPEKIT_SHARED_DIR;
+}
+inline std::filesystem::path apollo_dir() { return shared_dir() / "data" / "apollocar3d"; }
+inline std::filesystem::path gsnet_dir() { return shared_dir() / "reference" / "gsnet-release"; }
+inline std::filesystem::path source_dir() { return SHAPEKIT_SOURCE_DIR; }
+inline std::string cli() { return SHAPEKIT_CLI; }
+
+// Skips the current test with a clear message where ../shared is absent.
+#define SHAPEKIT_REQUIRE_SHARED()                                                                        \
+  do {                                                                                                   \
+    if (!std::filesystem::exists(::shape::test::apollo_dir() / "car_models.csv"))                        \
+      GTEST_SKIP() << "shared data not found at " << ::shape::test::shared_dir() << " (set SHAPEKIT_SHARED_DIR)"; \
+  } while (0)
+
+// A fresh, empty folder under the system temp folder, removed when the object dies.
+class TempDir {
+ public:
+  explicit TempDir(const std::string& tag = "shapekit") {
+    std::string pattern = (std::filesystem::temp_directory_path() / (tag + "-XXXXXX")).string();
+    path_ = ::mkdtemp(pattern.data());
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+struct RunResult {
+  int status = -1;
+  std::string output;  // stdout and stderr together
+};
+
+// Runs `shapekit <args>` through the shell and captures its output.
+inline RunResult run_cli(const std::string& args) {
+  RunResult r;
+  const std::string cmd = "'" + cli() + "' " + args + " 2>&1";
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (!pipe) return r;
+  char buf[4096];
+  size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.output.append(buf, n);
+  const int raw = ::pclose(pipe);
+  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  return r;
+}
+
+}  // namespace shape::test
