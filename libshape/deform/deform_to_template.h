@@ -1,0 +1,74 @@
+#pragma once
+// Conversion of one CAD model (a triangle soup, any topology) to the template's topology: the template is
+// deformed so that its soft silhouettes (render/soft_rasterize.h) match the CAD's hard silhouettes
+// (render/rasterize_faces.h) from many views, after SoftRas's demo_deform (Liu et al., ICCV 2019).
+//
+// The CAD is normalized first: centred on its bounding-box centre and scaled so that its longest side is
+// 1 (the box [−0.5, 0.5]³, SoftRas's framing at camera distance 2.732). Vertices are parametrized as in
+// SoftRas: v = sign(v₀)·sigmoid(logit|v₀| + displace), re-centred on a free centre c = tanh(centre), so the
+// shape stays inside the unit box (−1, 1)³. The loss is the mean over views of 1 − IoU(soft, target) plus
+// weighted uniform-Laplacian and flatten (dihedral) regularizers, minimized with Adam.
+//
+// Input: cadV (n×3, metres), cadF (m×3, indices into cadV; orientation and manifoldness irrelevant), the
+// template (closed genus 0, e.g. load_template), options. Output: the template's vertices deformed and mapped
+// back to the CAD frame in metres (the faces are the template's, unchanged), the normalization, the losses.
+// Deterministic for given inputs and options (views are rendered in parallel with OpenMP when called
+// outside a parallel region; gradients are summed in view order, so the thread count does not matter).
+// Throws shape::Error when the CAD has no finite non-degenerate face, a coordinate is not finite, the
+// template is not closed genus 0, an option is out of range, or the loss becomes NaN.
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace shape {
+
+// One stage of the schedule: `iterations` Adam steps at `resolution`² pixels with sigmoid sharpness `sigma`.
+struct DeformStage {
+  int resolution = 64;
+  double sigma = 1e-4;
+  int iterations = 2000;
+};
+
+enum class DeformInit {
+  Template,           // the template scaled by 0.5 (SoftRas: a sphere of radius 0.5)
+  BoundingEllipsoid,  // the template scaled per axis to the CAD's normalized bounding box (× `init_fill`)
+};
+
+struct DeformOptions {
+  int views = 24;                       // training views, sphere_cameras(views, distance, angle, view_phase)
+  int views_per_iteration = 0;          // random subset rendered per step (0: all views every step)
+  double camera_distance = 2.732;       // SoftRas's distance
+  double viewing_angle_deg = 15.0;      // SoftRas demo_deform's half field of view
+  double view_phase = 0.0;
+  std::vector<DeformStage> stages = {{32, 4e-4, 150}, {64, 1e-4, 150}, {128, 2.5e-5, 100}};
+  double laplacian_weight = 0.03;
+  double flatten_weight = 0.0003;
+  double lr = 0.01, beta1 = 0.5, beta2 = 0.99;  // Adam, as SoftRas
+  DeformInit init = DeformInit::BoundingEllipsoid;
+  double init_fill = 0.9;               // BoundingEllipsoid: fraction of the half extents
+  double cull_eps = 1e-4;               // soft rasterizer: faces with D < cull_eps at a pixel are skipped
+  unsigned seed = 0;                    // drives the per-iteration view subsets
+};
+
+// SoftRas's demo_deform configuration: 120 views at 64×64, σ = 1e-4, 2000 iterations, template × 0.5 init,
+// all views every step.
+DeformOptions reference_deform_options();
+
+struct DeformResult {
+  Eigen::MatrixXd V;                    // template vertices deformed, CAD frame, metres
+  Eigen::MatrixXi F;                    // the template's faces
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();  // normalized = (cad − center) · scale
+  double scale = 1.0;
+  double iou_loss = 0, laplacian_loss = 0, flatten_loss = 0, total_loss = 0;  // at the last step
+  double train_iou = 0;                 // mean hard-silhouette IoU over the training views at the last
+                                        // stage's resolution, after the last step
+  int iterations = 0;                   // Adam steps taken
+  double seconds = 0;                   // wall time of the optimization
+};
+
+DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::MatrixXi& cadF,
+                                const Eigen::MatrixXd& templV, const Eigen::MatrixXi& templF,
+                                const DeformOptions& options = DeformOptions());
+
+}  // namespace shape
