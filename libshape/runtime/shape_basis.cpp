@@ -1,0 +1,202 @@
+#include "libshape/runtime/shape_basis.h"
+
+#include <cmath>
+#include <string>
+
+#include "libshape/core/error.h"
+#include "libshape/io/npy.h"
+#include "libshape/io/read_mesh.h"
+
+namespace shape {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
+
+fs::path mean_path(const fs::path& dir, int k) {
+  return dir / "merge_mean_car_shape" / ("merge_mean_car_model_" + std::to_string(k) + ".obj");
+}
+fs::path basis_path(const fs::path& dir, int k) {
+  return dir / "pca_components" / ("new_merge_" + std::to_string(k) + "_components.npy");
+}
+
+// Rows of a (r, n, 3) C-order array as r × 3n, multiplied by `scale`.
+RowMatrixXd rows_of(const NpyArray& a, double scale) {
+  const Eigen::Index r = static_cast<Eigen::Index>(a.shape[0]);
+  const Eigen::Index cols = static_cast<Eigen::Index>(a.shape[1] * a.shape[2]);
+  RowMatrixXd M(r, cols);
+  for (Eigen::Index i = 0; i < r * cols; ++i) M.data()[i] = a.values[static_cast<std::size_t>(i)] * scale;
+  return M;
+}
+
+}  // namespace
+
+ShapeBasis ShapeBasis::load(const fs::path& dir, const ShapeBasisOptions& options) {
+  if (!(std::isfinite(options.scale) && options.scale > 0))
+    throw Error("shape bundle " + quoted(dir) + ": scale must be positive and finite, got " +
+                std::to_string(options.scale));
+  if (!fs::is_directory(dir)) throw Error("shape bundle " + quoted(dir) + ": not a folder");
+  if (!fs::exists(mean_path(dir, 0))) throw Error(quoted(mean_path(dir, 0)) + ": missing (no cluster mean shape 0)");
+
+  ShapeBasis b;
+  b.scale_ = options.scale;
+  std::vector<Eigen::MatrixXd> means;
+  std::vector<RowMatrixXd> bases;
+  for (int k = 0; fs::exists(mean_path(dir, k)) || fs::exists(basis_path(dir, k)); ++k) {
+    const fs::path mp = mean_path(dir, k), bp = basis_path(dir, k);
+    if (!fs::exists(mp)) throw Error(quoted(mp) + ": missing, but its basis " + quoted(bp) + " exists");
+    if (!fs::exists(bp)) throw Error(quoted(bp) + ": missing, but its mean shape " + quoted(mp) + " exists");
+    Eigen::MatrixXd V;
+    Eigen::MatrixXi F;
+    read_obj(mp, V, F);
+    if (k == 0) {
+      b.num_vertices_ = static_cast<int>(V.rows());
+      b.F_ = F;
+    } else if (V.rows() != b.num_vertices_) {
+      throw Error(quoted(mp) + ": " + std::to_string(V.rows()) + " vertices, but " + quoted(mean_path(dir, 0)) +
+                  " has " + std::to_string(b.num_vertices_));
+    } else if (F != b.F_) {
+      throw Error(quoted(mp) + ": its faces differ from those of " + quoted(mean_path(dir, 0)));
+    }
+    const NpyArray a = read_npy(bp);
+    if (a.dtype == NpyArray::DType::Unicode) throw Error(quoted(bp) + ": a basis must be numeric, not strings");
+    if (a.shape.size() != 3 || a.shape[2] != 3)
+      throw Error(quoted(bp) + ": a basis must have shape (n_k, vertices, 3)");
+    if (a.shape[1] != static_cast<std::size_t>(b.num_vertices_))
+      throw Error(quoted(bp) + ": " + std::to_string(a.shape[1]) + " vertices, but the mean shapes have " +
+                  std::to_string(b.num_vertices_));
+    if (a.shape[0] == 0) throw Error(quoted(bp) + ": the basis has no components");
+    for (double x : a.values)
+      if (!std::isfinite(x)) throw Error(quoted(bp) + ": non-finite value in the basis");
+    RowMatrixXd B = rows_of(a, 1.0);
+    const double err =
+        (B * B.transpose() - Eigen::MatrixXd::Identity(B.rows(), B.rows())).cwiseAbs().maxCoeff();
+    if (err > 1e-8)
+      throw Error(quoted(bp) + ": basis rows are not orthonormal (max |B·Bᵀ − I| = " + std::to_string(err) + ")");
+    means.push_back(V * options.scale);
+    bases.push_back(B * options.scale);
+    b.offsets_.push_back(b.num_components_);
+    b.components_.push_back(static_cast<int>(B.rows()));
+    b.num_components_ += static_cast<int>(B.rows());
+  }
+
+  const int K = b.num_clusters(), n3 = 3 * b.num_vertices_;
+  b.S_.resize(K + b.num_components_, n3);
+  for (int k = 0; k < K; ++k) {
+    b.S_.row(k) = Eigen::Map<const RowMatrixXd>(means[k].transpose().eval().data(), 1, n3);
+    b.S_.middleRows(K + b.offsets_[k], b.components_[k]) = bases[k];
+  }
+
+  const fs::path kp = dir / "kpts_mapping" / "kpts_mapping.npy";
+  if (!fs::exists(kp)) throw Error(quoted(kp) + ": missing (the landmark table)");
+  const NpyArray m = read_npy(kp);
+  if (m.shape.size() != 3 || m.shape[0] != 66 || m.shape[1] == 0 || m.shape[2] != 2)
+    throw Error(quoted(kp) + ": the landmark table must have shape (66, T, 2)");
+  b.landmarks_.resize(66);
+  for (int j = 0; j < 66; ++j) {
+    const double id = m.number(static_cast<std::size_t>(j) * m.shape[1] * 2);
+    if (!(id >= 0 && id < b.num_vertices_ && id == std::floor(id)))
+      throw Error(quoted(kp) + ": keypoint " + std::to_string(j) + " names vertex " + std::to_string(id) +
+                  ", outside 0.." + std::to_string(b.num_vertices_ - 1));
+    b.landmarks_(j) = static_cast<int>(id);
+  }
+  b.S_landmarks_.resize(b.S_.rows(), 3 * 66);
+  for (int j = 0; j < 66; ++j) b.S_landmarks_.middleCols(3 * j, 3) = b.S_.middleCols(3 * b.landmarks_(j), 3);
+
+  const fs::path wp = dir / "wheels.json";
+  if (fs::exists(wp)) {
+    b.wheels_ = read_wheel_regions(wp, b.num_vertices_);
+  } else {
+    Eigen::MatrixXd reference = Eigen::MatrixXd::Zero(b.num_vertices_, 3);
+    for (const auto& M : means) reference += M / K;
+    b.wheels_ = derive_wheel_regions(reference, b.landmarks_);
+  }
+  return b;
+}
+
+void ShapeBasis::check_inputs(const Eigen::Ref<const RowMatrixXd>& probs,
+                              const Eigen::Ref<const RowMatrixXd>& coeffs) const {
+  if (probs.cols() != num_clusters() || coeffs.cols() != num_components_ || probs.rows() != coeffs.rows())
+    throw Error("blend: expected probabilities N×" + std::to_string(num_clusters()) + " and coefficients N×" +
+                std::to_string(num_components_) + ", got " + std::to_string(probs.rows()) + "×" +
+                std::to_string(probs.cols()) + " and " + std::to_string(coeffs.rows()) + "×" +
+                std::to_string(coeffs.cols()));
+  if (!probs.allFinite() || !coeffs.allFinite()) throw Error("blend: non-finite probability or coefficient");
+}
+
+void ShapeBasis::blend_batch(const Eigen::Ref<const RowMatrixXd>& probs, const Eigen::Ref<const RowMatrixXd>& coeffs,
+                             Eigen::Ref<RowMatrixXd> out) const {
+  check_inputs(probs, coeffs);
+  if (out.rows() != probs.rows() || out.cols() != S_.cols())
+    throw Error("blend: output must be " + std::to_string(probs.rows()) + "×" + std::to_string(S_.cols()));
+  // [p | p_k · c_k] times the stacked [means; bases]: the whole batch in one GEMM (a GEMV for one car).
+  const int K = num_clusters();
+  RowMatrixXd A(probs.rows(), K + num_components_);
+  A.leftCols(K) = probs;
+  for (int k = 0; k < K; ++k)
+    A.middleCols(K + offsets_[k], components_[k]) =
+        coeffs.middleCols(offsets_[k], components_[k]).array().colwise() * probs.col(k).array();
+  out.noalias() = A * S_;
+}
+
+Eigen::MatrixXd ShapeBasis::blend(const Eigen::VectorXd& probs, const Eigen::VectorXd& coeffs) const {
+  RowMatrixXd row(1, S_.cols());
+  blend_batch(probs.transpose(), coeffs.transpose(), row);
+  return Eigen::Map<const RowMatrixXd>(row.data(), num_vertices_, 3);
+}
+
+void ShapeBasis::landmarks_batch(const Eigen::Ref<const RowMatrixXd>& V, Eigen::Ref<RowMatrixXd> out) const {
+  if (V.cols() != S_.cols())
+    throw Error("landmarks: meshes must be N×" + std::to_string(S_.cols()) + ", got N×" + std::to_string(V.cols()));
+  if (out.rows() != V.rows() || out.cols() != 3 * 66)
+    throw Error("landmarks: output must be " + std::to_string(V.rows()) + "×198");
+  for (int j = 0; j < 66; ++j) out.middleCols(3 * j, 3) = V.middleCols(3 * landmarks_(j), 3);
+}
+
+Eigen::MatrixXd ShapeBasis::landmarks(const Eigen::MatrixXd& V) const {
+  if (V.rows() != num_vertices_ || V.cols() != 3)
+    throw Error("landmarks: the mesh must be " + std::to_string(num_vertices_) + "×3, got " +
+                std::to_string(V.rows()) + "×" + std::to_string(V.cols()));
+  Eigen::MatrixXd L(66, 3);
+  for (int j = 0; j < 66; ++j) L.row(j) = V.row(landmarks_(j));
+  return L;
+}
+
+Eigen::MatrixXd ShapeBasis::blend_landmarks(const Eigen::VectorXd& probs, const Eigen::VectorXd& coeffs) const {
+  check_inputs(probs.transpose(), coeffs.transpose());
+  const int K = num_clusters();
+  Eigen::RowVectorXd a(K + num_components_);
+  for (int k = 0; k < K; ++k) {
+    a(k) = probs(k);
+    a.segment(K + offsets_[k], components_[k]) = probs(k) * coeffs.segment(offsets_[k], components_[k]).transpose();
+  }
+  const Eigen::RowVectorXd L = a * S_landmarks_;
+  return Eigen::Map<const RowMatrixXd>(L.data(), 66, 3);
+}
+
+BlendJacobian ShapeBasis::jacobian_of(const RowMatrixXd& S, const Eigen::VectorXd& probs,
+                                      const Eigen::VectorXd& coeffs) const {
+  check_inputs(probs.transpose(), coeffs.transpose());
+  const int K = num_clusters();
+  BlendJacobian J;
+  J.d_probs.resize(S.cols(), K);
+  J.d_coeffs.resize(S.cols(), num_components_);
+  for (int k = 0; k < K; ++k) {
+    const auto Bk = S.middleRows(K + offsets_[k], components_[k]);
+    J.d_probs.col(k) = (S.row(k) + coeffs.segment(offsets_[k], components_[k]).transpose() * Bk).transpose();
+    J.d_coeffs.middleCols(offsets_[k], components_[k]) = probs(k) * Bk.transpose();
+  }
+  return J;
+}
+
+BlendJacobian ShapeBasis::blend_jacobian(const Eigen::VectorXd& probs, const Eigen::VectorXd& coeffs) const {
+  return jacobian_of(S_, probs, coeffs);
+}
+
+BlendJacobian ShapeBasis::landmark_jacobian(const Eigen::VectorXd& probs, const Eigen::VectorXd& coeffs) const {
+  return jacobian_of(S_landmarks_, probs, coeffs);
+}
+
+}  // namespace shape
