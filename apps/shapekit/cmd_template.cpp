@@ -13,7 +13,7 @@ namespace {
 struct Options {
   std::string out;
   int n = 15;
-  std::string map = "equal-angle";
+  std::string map = "spherified";
 };
 
 shapekit::Command cmd("template", "Write the spherified-cube conversion template (default 1352 vertices / 2700 faces)",

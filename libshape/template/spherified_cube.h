@@ -16,7 +16,7 @@ enum class CubeToSphere {
 // manifold, genus 0). Each quad is split along its shorter diagonal (ties: a fixed one), so the result is
 // deterministic. Throws shape::Error when n < 1.
 void make_spherified_cube(int n, Eigen::MatrixXd& V, Eigen::MatrixXi& F,
-                          CubeToSphere map = CubeToSphere::EqualAngle);
+                          CubeToSphere map = CubeToSphere::Spherified);
 
 // Triangle quality of a mesh: the ratio of the shortest to the longest edge over the whole mesh, and the
 // smallest and largest interior angles in degrees.
