@@ -1,0 +1,23 @@
+#include "libshape/render/neg_iou_loss.h"
+
+#include "libshape/core/error.h"
+
+namespace shape {
+
+double neg_iou_loss(const std::vector<double>& alpha, const std::vector<double>& target,
+                    std::vector<double>* dL_dalpha, double gradient_scale) {
+  if (alpha.size() != target.size()) throw Error("neg_iou_loss: silhouette and target differ in size");
+  double inter = 0, uni = 1e-6;
+  for (size_t i = 0; i < alpha.size(); ++i) {
+    inter += alpha[i] * target[i];
+    uni += alpha[i] + target[i] - alpha[i] * target[i];
+  }
+  if (dL_dalpha) {
+    dL_dalpha->resize(alpha.size());
+    const double s = gradient_scale / (uni * uni);
+    for (size_t i = 0; i < alpha.size(); ++i) (*dL_dalpha)[i] = -(target[i] * uni - inter * (1 - target[i])) * s;
+  }
+  return 1.0 - inter / uni;
+}
+
+}  // namespace shape

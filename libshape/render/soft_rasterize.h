@@ -1,0 +1,47 @@
+#pragma once
+// Soft silhouette rasterizer after SoftRas (Liu et al., ICCV 2019) with its exact analytic backward pass.
+//
+// For pixel i and face j, D_ij = sigmoid(δ_ij · d²(i, j) / σ), with d the distance from the pixel centre to
+// the face's edges in normalized image units ([−1, 1] across the image, render/camera.h) and δ = +1 inside
+// the projected face (either winding), −1 outside; the silhouette is A_i = 1 − Π_j (1 − D_ij).
+//
+// The product is accumulated in log space, log(1 − A_i) = −Σ_j softplus(δ d²/σ), so faces that saturate
+// (D ≈ 1 deep inside) neither underflow the forward pass nor make the backward pass divide by ~0:
+// ∂A_i/∂x_ij = (1 − A_i) · D_ij with x_ij = δ d²/σ, no quotient. Outside pixels where D_ij < cull_eps, i.e.
+// d² > σ·ln((1 − cull_eps)/cull_eps), are skipped, so the cost follows the pixels near covered area rather
+// than pixels × faces.
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "libshape/render/camera.h"
+
+namespace shape {
+
+struct SoftRasterSettings {
+  int width = 64, height = 64;
+  double sigma = 1e-4;
+  double cull_eps = 1e-4;
+};
+
+struct SoftSilhouette {
+  int width = 0, height = 0;
+  std::vector<double> alpha;              // A_i, row-major, row 0 at the top (as rasterize_faces)
+  std::vector<double> log_transmittance;  // log(1 − A_i), what the backward pass needs
+};
+
+// Renders the soft silhouette of the triangles F of world-space points V (n×3) seen by `camera`. Faces
+// with a vertex at or behind the eye (camera depth ≤ 1e-9) are skipped.
+// Throws shape::Error when the image size is < 1, σ ≤ 0, cull_eps is not in (0, 0.5), V is not n×3 or an
+// index of F is out of range.
+SoftSilhouette soft_rasterize(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Camera& camera,
+                              const SoftRasterSettings& settings);
+
+// Backward pass of soft_rasterize: given dL/dA (one value per pixel) and the forward result for the same
+// V, F, camera and settings, ADDS dL/dV (n×3, through the perspective projection) to `dL_dV`, which must
+// be n×3. Throws shape::Error when the sizes disagree.
+void soft_rasterize_backward(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Camera& camera,
+                             const SoftRasterSettings& settings, const SoftSilhouette& forward,
+                             const std::vector<double>& dL_dalpha, Eigen::MatrixXd& dL_dV);
+
+}  // namespace shape

@@ -1,0 +1,167 @@
+// Soft rasterizer: analytic gradients against finite differences, saturation, culling, agreement with the
+// hard rasterizer, bad input.
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "libshape/core/error.h"
+#include "libshape/render/camera.h"
+#include "libshape/render/neg_iou_loss.h"
+#include "libshape/render/rasterize_faces.h"
+#include "libshape/render/soft_rasterize.h"
+#include "libshape/template/spherified_cube.h"
+
+namespace {
+
+using shape::SoftRasterSettings;
+
+// A few random triangles in the box [−0.5, 0.5]³.
+void random_mesh(std::mt19937& rng, int faces, Eigen::MatrixXd& V, Eigen::MatrixXi& F) {
+  std::uniform_real_distribution<double> u(-0.5, 0.5);
+  V.resize(3 * faces, 3);
+  F.resize(faces, 3);
+  for (int i = 0; i < V.rows(); ++i) V.row(i) << u(rng), u(rng), u(rng);
+  for (int f = 0; f < faces; ++f) F.row(f) << 3 * f, 3 * f + 1, 3 * f + 2;
+}
+
+// Compares the analytic gradient of `loss` (a function of the silhouette, returning L and dL/dA) with
+// central differences over every vertex coordinate.
+template <class Loss>
+void check_gradient(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const shape::Camera& cam,
+                    const SoftRasterSettings& s, Loss&& loss) {
+  const auto fwd = shape::soft_rasterize(V, F, cam, s);
+  std::vector<double> dA;
+  loss(fwd.alpha, &dA);
+  Eigen::MatrixXd g = Eigen::MatrixXd::Zero(V.rows(), 3);
+  shape::soft_rasterize_backward(V, F, cam, s, fwd, dA, g);
+
+  Eigen::MatrixXd fd(V.rows(), 3);
+  const double h = 1e-6;
+  for (int i = 0; i < V.rows(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      Eigen::MatrixXd Vp = V, Vm = V;
+      Vp(i, k) += h;
+      Vm(i, k) -= h;
+      fd(i, k) = (loss(shape::soft_rasterize(Vp, F, cam, s).alpha, nullptr) -
+                  loss(shape::soft_rasterize(Vm, F, cam, s).alpha, nullptr)) / (2 * h);
+    }
+  ASSERT_GT(fd.norm(), 1e-8) << "the loss does not depend on the vertices: a meaningless check";
+  EXPECT_LT((g - fd).norm() / fd.norm(), 1e-3) << "analytic\n" << g << "\nfinite differences\n" << fd;
+  EXPECT_LT((g - fd).cwiseAbs().maxCoeff() / fd.cwiseAbs().maxCoeff(), 1e-3);
+}
+
+TEST(SoftRasterize, GradientOfWeightedPixelsMatchesFiniteDifferences) {
+  std::mt19937 rng(7);
+  for (int trial = 0; trial < 5; ++trial) {
+    Eigen::MatrixXd V;
+    Eigen::MatrixXi F;
+    random_mesh(rng, 4, V, F);
+    // σ soft enough that the pixels sample the sigmoid's slope; cull_eps tiny so the cut-off's jump (of
+    // size cull_eps) stays far below the finite-difference resolution.
+    SoftRasterSettings s{24, 24, 3e-3, 1e-15};
+    const auto cam = shape::look_at_camera(2.732, 25.0 + 10 * trial, 40.0 * trial, 15.0);
+    std::uniform_int_distribution<int> pix(0, s.width * s.height - 1);
+    std::normal_distribution<double> w(0, 1);
+    std::vector<std::pair<int, double>> picked;
+    for (int i = 0; i < 60; ++i) picked.emplace_back(pix(rng), w(rng));
+    check_gradient(V, F, cam, s, [&](const std::vector<double>& A, std::vector<double>* dA) {
+      if (dA) dA->assign(A.size(), 0.0);
+      double L = 0;
+      for (const auto& [i, wi] : picked) {
+        L += wi * A[i];
+        if (dA) (*dA)[i] += wi;
+      }
+      return L;
+    });
+  }
+}
+
+TEST(SoftRasterize, GradientOfNegIouMatchesFiniteDifferences) {
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 3; ++trial) {
+    Eigen::MatrixXd V;
+    Eigen::MatrixXi F;
+    random_mesh(rng, 6, V, F);
+    SoftRasterSettings s{20, 20, 5e-3, 1e-15};
+    const auto cam = shape::look_at_camera(2.732, -20.0 + 30 * trial, 100.0 * trial, 15.0);
+    std::bernoulli_distribution coin(0.4);
+    std::vector<double> T(static_cast<size_t>(s.width * s.height));
+    for (auto& t : T) t = coin(rng) ? 1.0 : 0.0;
+    check_gradient(V, F, cam, s, [&](const std::vector<double>& A, std::vector<double>* dA) {
+      return shape::neg_iou_loss(A, T, dA);
+    });
+  }
+}
+
+TEST(SoftRasterize, SaturatedPixelsStayFiniteWithZeroGradient) {
+  // Fifty copies of a large triangle: inside, every D ≈ 1 and the product underflows.
+  Eigen::MatrixXd V(3, 3);
+  V << -0.6, -0.5, 0, 0.6, -0.5, 0, 0, 0.6, 0;
+  Eigen::MatrixXi F(50, 3);
+  for (int f = 0; f < 50; ++f) F.row(f) << 0, 1, 2;
+  const auto cam = shape::look_at_camera(2.732, 0, 0, 15.0);
+  SoftRasterSettings s{32, 32, 1e-4, 1e-4};
+  const auto fwd = shape::soft_rasterize(V, F, cam, s);
+  const int centre = 16 * 32 + 16;
+  EXPECT_EQ(fwd.alpha[centre], 1.0);
+  EXPECT_LT(fwd.log_transmittance[centre], -700.0);
+  std::vector<double> dA(fwd.alpha.size(), 1.0);
+  Eigen::MatrixXd g = Eigen::MatrixXd::Zero(3, 3);
+  shape::soft_rasterize_backward(V, F, cam, s, fwd, dA, g);
+  EXPECT_TRUE(g.allFinite());
+  EXPECT_GT(g.norm(), 0.0);  // the rim pixels still pull the edges
+}
+
+TEST(SoftRasterize, SharpSilhouetteMatchesHardRasterizer) {
+  Eigen::MatrixXd V;
+  Eigen::MatrixXi F;
+  shape::make_spherified_cube(15, V, F);
+  V *= 0.5;
+  V.col(2) *= 1.6;
+  const int res = 64;
+  for (const auto& cam : shape::sphere_cameras(6, 2.732, 15.0)) {
+    const auto soft = shape::soft_rasterize(V, F, cam, {res, res, 1e-7, 1e-4});
+    const auto hard = shape::rasterize_faces(shape::project_to_pixels(V, cam, res, res), F, res, res);
+    int differ = 0, covered = 0;
+    for (int i = 0; i < res * res; ++i) {
+      covered += hard.face[i] >= 0;
+      differ += (soft.alpha[i] > 0.5) != (hard.face[i] >= 0);
+    }
+    EXPECT_GT(covered, 300);
+    EXPECT_LE(differ, 2) << "soft and hard silhouettes disagree on " << differ << " pixels";
+  }
+}
+
+TEST(SoftRasterize, CullingChangesAlphaByLessThanItsBound) {
+  Eigen::MatrixXd V;
+  Eigen::MatrixXi F;
+  shape::make_spherified_cube(15, V, F);
+  V *= 0.5;
+  const auto cam = shape::look_at_camera(2.732, 30, 45, 15.0);
+  const auto culled = shape::soft_rasterize(V, F, cam, {64, 64, 1e-4, 1e-4});
+  const auto full = shape::soft_rasterize(V, F, cam, {64, 64, 1e-4, 1e-14});
+  double worst = 0;
+  for (size_t i = 0; i < full.alpha.size(); ++i) worst = std::max(worst, std::abs(full.alpha[i] - culled.alpha[i]));
+  // Each culled face contributes D < 1e-4; a pixel is near at most a handful of faces.
+  EXPECT_LT(worst, 1e-3);
+}
+
+TEST(SoftRasterize, RejectsBadInput) {
+  Eigen::MatrixXd V(3, 3);
+  V << 0, 0, 0, 1, 0, 0, 0, 1, 0;
+  Eigen::MatrixXi F(1, 3);
+  F << 0, 1, 3;
+  const auto cam = shape::look_at_camera(2.732, 0, 0);
+  EXPECT_THROW(shape::soft_rasterize(V, F, cam, {}), shape::Error);
+  F << 0, 1, 2;
+  EXPECT_THROW(shape::soft_rasterize(V, F, cam, {0, 64, 1e-4, 1e-4}), shape::Error);
+  EXPECT_THROW(shape::soft_rasterize(V, F, cam, {64, 64, 0.0, 1e-4}), shape::Error);
+  EXPECT_THROW(shape::soft_rasterize(V, F, cam, {64, 64, 1e-4, 0.7}), shape::Error);
+  const auto fwd = shape::soft_rasterize(V, F, cam, {});
+  Eigen::MatrixXd g = Eigen::MatrixXd::Zero(3, 3);
+  EXPECT_THROW(shape::soft_rasterize_backward(V, F, cam, {}, fwd, std::vector<double>(5), g), shape::Error);
+  EXPECT_THROW(shape::neg_iou_loss({0.5}, {1.0, 0.0}), shape::Error);
+}
+
+}  // namespace
