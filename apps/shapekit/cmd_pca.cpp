@@ -1,0 +1,53 @@
+// shapekit pca --meshes DIR --clusters clusters.json --out BUNDLE: per-cluster PCA bases in GSNet's layout
+// and the leave-one-out comparison (libshape/pca/shape_space.h).
+#include <iostream>
+#include <memory>
+
+#include "apps/shapekit/command.h"
+#include "libshape/io/atomic_write.h"
+#include "libshape/pca/shape_space.h"
+
+namespace {
+
+constexpr double kGsnetScale = 0.35;
+
+struct Options {
+  std::string meshes, clusters, out, loo_report;
+  bool gsnet_scale = false;
+  double input_scale = 0;
+  int max_components = shape::PcaOptions{}.max_components;
+  double explained_variance = shape::PcaOptions{}.explained_variance;
+};
+
+shapekit::Command cmd(
+    "pca", "Per-cluster PCA shape bundle (GSNet layout) and leave-one-out comparison", [](CLI::App& app) {
+      auto o = std::make_shared<Options>();
+      app.add_option("--meshes", o->meshes, "folder of the clustered .obj meshes")->required();
+      app.add_option("--clusters", o->clusters, "clusters.json from `shapekit cluster`")->required();
+      app.add_option("--out", o->out, "bundle folder")->required();
+      app.add_flag("--gsnet-scale", o->gsnet_scale, "write in GSNet's 0.35 scale (default: metres)");
+      app.add_option("--input-scale", o->input_scale,
+                     "the meshes' scale (default: the one clusters.json was made with)");
+      app.add_option("--max-components", o->max_components, "cap per cluster")->capture_default_str();
+      app.add_option("--explained-variance", o->explained_variance,
+                     "keep the fewest components reaching this explained-variance ratio")
+          ->capture_default_str();
+      app.add_option("--loo-report", o->loo_report, "also write the leave-one-out table (Markdown) to this file");
+      return [o] {
+        const shape::Clustering c = shape::read_clusters_json(o->clusters);
+        const shape::MeshSet set = shape::load_mesh_set(o->meshes, o->input_scale > 0 ? o->input_scale : c.input_scale);
+        shape::PcaOptions opt;
+        opt.max_components = o->max_components;
+        opt.explained_variance = o->explained_variance;
+        const shape::ShapeSpace space = shape::build_shape_space(set, c, opt);
+        shape::write_shape_bundle(o->out, space, o->gsnet_scale ? kGsnetScale : 1.0);
+        const std::string table = shape::loo_table(space);
+        if (!o->loo_report.empty()) shape::write_text_atomically(o->loo_report, table);
+        std::cout << o->out << ": " << space.clusters.size() << " clusters, components";
+        for (const auto& k : space.clusters) std::cout << " " << k.pca.size();
+        std::cout << "\nleave-one-out mean vertex error (mm, CAD frame):\n" << table;
+        return 0;
+      };
+    });
+
+}  // namespace

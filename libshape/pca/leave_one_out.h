@@ -1,0 +1,31 @@
+#pragma once
+// Leave-one-out shape-space comparison (GSNet's Table: retrieval vs one PCA vs divide-and-conquer): how well
+// each car is represented by a space built without it.
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "libshape/pca/pca.h"
+
+namespace shape {
+
+// Mean per-vertex Euclidean distance between two flattened meshes (x0 y0 z0 x1 ...), in millimetres when
+// the coordinates are metres. Throws shape::Error when the lengths differ or are not 3 per vertex.
+double mean_vertex_error_mm(const Eigen::RowVectorXd& a, const Eigen::RowVectorXd& b);
+
+struct LooComparison {
+  // Per row of X, millimetres; NaN where undefined (divide-and-conquer for a car alone in its cluster).
+  Eigen::VectorXd retrieval;        // the closest other car (by this same error: the best retrieval can do)
+  Eigen::VectorXd single_pca;       // one PCA over all other cars, single_components components
+  Eigen::VectorXd divide_conquer;   // its cluster's PCA refitted without it (same PcaOptions rule)
+  Eigen::VectorXi divide_components;  // components the refitted cluster basis kept, per row
+  int single_components = 0;        // = sum over clusters of the components fitted on all members
+};
+
+// X: n × 3V meshes in metres; labels: cluster per row in [0, k). Cars are projected (least squares) onto the
+// refitted basis; the cluster of the held-out car is taken as known, as in GSNet's comparison.
+// Throws shape::Error when labels do not match X, a label is negative, or X has fewer than 2 rows.
+LooComparison leave_one_out_comparison(const Eigen::MatrixXd& X, const Eigen::VectorXi& labels,
+                                       const PcaOptions& options = {});
+
+}  // namespace shape
