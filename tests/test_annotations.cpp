@@ -114,7 +114,7 @@ TEST(Annotations, BadCarsAreSkippedAndCountedByReason) {
   std::vector<json> cars;
   cars.push_back(good_car(0));
   json short_kp = good_car(1);
-  short_kp["keypoints"].erase(short_kp["keypoints"].size() - 3, 3);  // 65 × 3
+  for (int i = 0; i < 3; ++i) short_kp["keypoints"].erase(short_kp["keypoints"].size() - 1);  // 65 × 3
   cars.push_back(short_kp);
   json bad_vis = good_car(2);
   bad_vis["keypoints"][2] = 3;
