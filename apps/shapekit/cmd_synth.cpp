@@ -1,0 +1,36 @@
+// shapekit synth --out DIR [--seed N] [--cars N] [--instances N]: the embedded default input, a procedural
+// CAD set with keypoint annotations in ApolloCar3D's layout (libshape/synth/synth_dataset.h).
+#include <iostream>
+#include <memory>
+
+#include "apps/shapekit/command.h"
+#include "libshape/synth/synth_dataset.h"
+
+namespace {
+
+struct Options {
+  std::string out;
+  shape::SynthOptions synth;
+};
+
+shapekit::Command cmd("synth", "Write a small procedural CAD set with keypoint annotations (ApolloCar3D layout)",
+                      [](CLI::App& app) {
+                        auto o = std::make_shared<Options>();
+                        app.add_option("--out", o->out, "output folder")->required();
+                        app.add_option("--seed", o->synth.seed, "random seed")->capture_default_str();
+                        app.add_option("--cars", o->synth.cars, "number of cars")->capture_default_str();
+                        app.add_option("--instances", o->synth.instances_per_car, "annotated views per car")
+                            ->capture_default_str();
+                        app.add_option("--noise", o->synth.keypoint_noise_px, "keypoint noise sigma, pixels")
+                            ->capture_default_str();
+                        return [o] {
+                          const shape::SynthSummary s = shape::write_synth_dataset(o->out, o->synth);
+                          std::cout << "wrote " << s.cars << " cars (" << s.vertices << " vertices, " << s.faces
+                                    << " faces), " << s.annotations << " annotations in " << s.images
+                                    << " images (" << s.labelled_keypoints << " labelled keypoints) to " << o->out
+                                    << std::endl;
+                          return 0;
+                        };
+                      });
+
+}  // namespace

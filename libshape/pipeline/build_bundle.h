@@ -1,0 +1,76 @@
+#pragma once
+// `shapekit build`: CAD set → shape bundle in one resumable run.
+//
+//   convert     each car's CAD deformed to the template (deform/deform_to_template.h) → converted/NAME.obj
+//   evaluate    each conversion against its CAD (eval/evaluate_conversion.h); with a GSNet release given,
+//               GSNet's mesh of the same car as well (evaluate_gsnet)
+//   cluster     k-means over the converted meshes (cluster/clustering.h) → clusters.json
+//   pca         per-cluster PCA and the bundle's means and bases (pca/shape_space.h) → merge_mean_car_shape/,
+//               pca_components/, basis.json
+//   landmarks   the 66-keypoint vote (landmarks/landmark_job.h) → kpts_mapping/, landmarks.json
+//   manifest    manifest.json: inputs with content hashes, every parameter, tool version, template hash,
+//               per-car metrics (IoU, surface distances, cluster, LOO error), per-cluster figures, landmark
+//               figures (errors, per-keypoint vote margins), timings, and the hash of every bundle file
+//
+// Every step, and every car of the per-car steps, is cached under a key hashed from its inputs' content and
+// its parameters (pipeline/step_cache.h): a rerun skips finished work, a run killed at any point resumes
+// where it stopped, and no file that looks complete is ever half-written (all writes are atomic, stamps come
+// last). One build at a time may write a bundle (a lock under steps/).
+//
+// Scale-out: with shard_count = n > 1 the run converts and evaluates only the cars whose index in
+// car_models.csv is ≡ shard_index (mod n) and stops (manifest.json then says "complete": false). A run with
+// from_shards imports every finished car whose key matches from those bundles, computes what is missing, and
+// goes on to the end.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "libshape/cluster/clustering.h"
+#include "libshape/deform/deform_to_template.h"
+#include "libshape/eval/evaluate_conversion.h"
+#include "libshape/landmarks/vote_landmarks.h"
+#include "libshape/pca/pca.h"
+#include "libshape/pipeline/progress_log.h"
+
+namespace shape {
+
+struct BuildOptions {
+  std::filesystem::path cad_dir, models, annotations, intrinsics;  // annotations, intrinsics: unused by shards
+  std::filesystem::path out;
+  std::filesystem::path template_path;  // empty: the default template
+  DeformOptions deform;
+  EvalOptions eval;
+  ClusterOptions cluster;
+  PcaOptions pca;
+  VoteOptions vote;
+  std::string landmark_split = "all";
+  std::filesystem::path gsnet;  // optional GSNet release folder to compare with (evaluation and landmarks)
+  int shard_index = 0, shard_count = 1;
+  std::vector<std::filesystem::path> from_shards;
+};
+
+struct BuildSummary {
+  nlohmann::json manifest;
+  int cars = 0;                      // cars this run was responsible for
+  int computed = 0, reused = 0, imported = 0;  // conversions computed, skipped as done, taken from shards
+  bool complete = false;             // false for a shard run
+};
+
+// Runs the build. Throws shape::Error on bad options (shard index out of range, shards combined with
+// from_shards, a missing input), on a CAD model listed in car_models.csv without a CAD file in cad_dir, and
+// on any step's error (naming the car where there is one). What finished before the error stays cached.
+BuildSummary build_bundle(const BuildOptions& options, ProgressLog& log);
+
+// Named presets of the conversion schedule and the evaluation (the demo on the synthetic set uses "quick").
+// Schedules: "quick", "default" (DeformOptions' defaults), "reference" (SoftRas's demo_deform), or explicit
+// stages "RES:SIGMA:ITERS[,RES:SIGMA:ITERS...]" on the default options. Evaluations: "quick", "default".
+// Throws shape::Error naming the text when it is neither.
+DeformOptions deform_preset(const std::string& text);
+EvalOptions eval_preset(const std::string& text);
+
+// JSON forms of the parameters, as the manifest records them.
+nlohmann::json to_json(const DeformOptions& o);
+
+}  // namespace shape
