@@ -1,6 +1,7 @@
 #include "libshape/runtime/shape_basis.h"
 
 #include <cmath>
+#include <sstream>
 #include <string>
 
 #include "libshape/core/error.h"
@@ -14,6 +15,12 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
+
+std::string number_text(double x) {
+  std::ostringstream s;
+  s << x;
+  return s.str();
+}
 
 fs::path mean_path(const fs::path& dir, int k) {
   return dir / "merge_mean_car_shape" / ("merge_mean_car_model_" + std::to_string(k) + ".obj");
@@ -85,7 +92,8 @@ ShapeBasis ShapeBasis::load(const fs::path& dir, const ShapeBasisOptions& option
   const int K = b.num_clusters(), n3 = 3 * b.num_vertices_;
   b.S_.resize(K + b.num_components_, n3);
   for (int k = 0; k < K; ++k) {
-    b.S_.row(k) = Eigen::Map<const RowMatrixXd>(means[k].transpose().eval().data(), 1, n3);
+    const RowMatrixXd Vk = means[k];  // row-major n×3 is the vertex-major row
+    b.S_.row(k) = Eigen::Map<const Eigen::RowVectorXd>(Vk.data(), n3);
     b.S_.middleRows(K + b.offsets_[k], b.components_[k]) = bases[k];
   }
 
@@ -98,7 +106,7 @@ ShapeBasis ShapeBasis::load(const fs::path& dir, const ShapeBasisOptions& option
   for (int j = 0; j < 66; ++j) {
     const double id = m.number(static_cast<std::size_t>(j) * m.shape[1] * 2);
     if (!(id >= 0 && id < b.num_vertices_ && id == std::floor(id)))
-      throw Error(quoted(kp) + ": keypoint " + std::to_string(j) + " names vertex " + std::to_string(id) +
+      throw Error(quoted(kp) + ": keypoint " + std::to_string(j) + " names vertex " + number_text(id) +
                   ", outside 0.." + std::to_string(b.num_vertices_ - 1));
     b.landmarks_(j) = static_cast<int>(id);
   }

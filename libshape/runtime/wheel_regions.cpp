@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -34,10 +35,21 @@ WheelRegions derive_wheel_regions(const Eigen::MatrixXd& reference, const Eigen:
   regions.num_vertices = n;
   if (!(regions.radius > 0))
     throw Error("wheel regions: the wheel centre and rim landmarks coincide, so no wheel radius can be derived");
+  // Axles pair left front with right front (0, 3) and left rear with right rear (1, 2).
+  std::array<Eigen::RowVector3d, 4> centres;
+  const Eigen::RowVector3d mirror(-1, 1, 1);
+  for (auto [l, r] : {std::pair{0, 3}, std::pair{1, 2}}) {
+    const Eigen::RowVector3d left = reference.row(vertex_of(WheelRegions::centre_keypoints[l]));
+    const Eigen::RowVector3d right = reference.row(vertex_of(WheelRegions::centre_keypoints[r]));
+    centres[l] = 0.5 * (left + right.cwiseProduct(mirror));
+    centres[r] = centres[l].cwiseProduct(mirror);
+  }
   for (int w = 0; w < 4; ++w) {
-    const Eigen::RowVector3d centre = reference.row(vertex_of(WheelRegions::centre_keypoints[w]));
     for (int i = 0; i < n; ++i)
-      if ((reference.row(i) - centre).norm() <= regions.radius) regions.vertices[w].push_back(i);
+      if ((reference.row(i) - centres[w]).norm() <= regions.radius) regions.vertices[w].push_back(i);
+    if (regions.vertices[w].empty())
+      throw Error(std::string("wheel regions: no vertex within the wheel radius of the ") + WheelRegions::names[w] +
+                  " wheel centre");
   }
   return regions;
 }
@@ -87,8 +99,9 @@ void write_wheel_regions(const std::filesystem::path& path, const WheelRegions& 
   nlohmann::json j;
   j["format"] = "shapekit wheel regions 1";
   j["derivation"] =
-      "vertices within 'radius' of each wheel-centre landmark on the average cluster mean; radius = median "
-      "over the wheels of |rim landmark - centre landmark| (ApolloCar3D keypoints 7/6, 20/21, 37/36, 50/51)";
+      "vertices within 'radius' of each wheel centre on the average cluster mean; centres = the wheel-centre "
+      "landmarks (ApolloCar3D keypoints 7, 20, 37, 50) symmetrized in x per axle; radius = median over the "
+      "wheels of |rim landmark (6, 21, 36, 51) - centre landmark|";
   j["num_vertices"] = regions.num_vertices;
   j["radius"] = regions.radius;
   j["wheels"] = nlohmann::json::array();

@@ -3,10 +3,12 @@
 //
 // Derivation (derive_wheel_regions): ApolloCar3D's 66 keypoints include, per wheel, its centre and one rim
 // point ("front_section" / "rear_section"): left front 7 / 6, left rear 20 / 21, right rear 37 / 36,
-// right front 50 / 51. On a reference shape (the average of the cluster means, metres) the wheel radius r is
-// the median over the four wheels of |rim landmark − centre landmark| (the median because single vote
-// winners can sit off the rim), and a wheel's region is every vertex within r of its centre landmark. The
-// region is a set of vertex ids, so it holds for every shape of the bundle's topology.
+// right front 50 / 51. On a reference shape (the average of the cluster means, CAD frame: centred, x the
+// width, so a car is mirror-symmetric in x) each axle's two centre landmarks are symmetrized (left and
+// mirrored right averaged), which cancels left/right vote noise and makes the four centres coplanar; the
+// wheel radius r is the median over the four wheels of |rim landmark − centre landmark| (the median
+// because single vote winners can sit off the rim); a wheel's region is every vertex within r of its
+// symmetrized centre. The region is a set of vertex ids, so it holds for every shape of the topology.
 // The record lives in the bundle as `wheels.json` (read_wheel_regions / write_wheel_regions).
 #include <array>
 #include <filesystem>
@@ -30,7 +32,8 @@ struct WheelRegions {
 };
 
 // Derives the regions from `reference` (n×3) and the 66 landmark vertex ids as above.
-// Throws shape::Error when there are not 66 landmarks or an id is out of range, or the radius is zero.
+// Throws shape::Error when there are not 66 landmarks or an id is out of range, the radius is zero, or a
+// region comes out empty.
 WheelRegions derive_wheel_regions(const Eigen::MatrixXd& reference, const Eigen::VectorXi& landmark_ids);
 
 // Reads `wheels.json` and checks it against a topology of `num_vertices` vertices.

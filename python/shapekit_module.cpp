@@ -1,0 +1,240 @@
+// Python bindings of libshape/runtime: `import shapekit; b = shapekit.ShapeBasis("bundle/");
+// V = b.blend(p, c); L = b.landmarks(V)`.
+//
+// Arrays: float64 C-contiguous numpy arrays pass straight through (others are converted once); results are
+// allocated as numpy arrays and written in place. One car or a batch by the leading axis: p (K,) or (N, K),
+// c (C,) or (N, C), V (n, 3) or (N, n, 3), poses (6,) or (N, 6) as [roll, pitch, yaw, tx, ty, tz],
+// intrinsics (fx, fy, cx, cy). shape::Error surfaces as shapekit.Error (a ValueError).
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "libshape/core/error.h"
+#include "libshape/runtime/reprojection.h"
+#include "libshape/runtime/scene_terms.h"
+#include "libshape/runtime/shape_basis.h"
+
+namespace py = pybind11;
+using shape::RowMatrixXd;
+
+namespace {
+
+using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+using ConstMap = Eigen::Map<const RowMatrixXd>;
+using Map = Eigen::Map<RowMatrixXd>;
+
+// The array as rows × cols, where rows is the product of its leading axes (or 1).
+ConstMap as_rows(const Array& a, py::ssize_t cols) {
+  const py::ssize_t rows = cols == 0 ? 0 : a.size() / cols;
+  return ConstMap(a.data(), rows, cols);
+}
+
+// A batch is the array with one axis more than a single item has.
+bool is_batch(const Array& a, int single_ndim, const char* what) {
+  if (a.ndim() == single_ndim) return false;
+  if (a.ndim() == single_ndim + 1) return true;
+  throw shape::Error(std::string(what) + ": expected " + std::to_string(single_ndim) + " or " +
+                     std::to_string(single_ndim + 1) + " axes, got " + std::to_string(a.ndim()));
+}
+
+void require_shape(const Array& a, int axis, py::ssize_t size, const char* what) {
+  if (a.shape(axis) != size)
+    throw shape::Error(std::string(what) + ": axis " + std::to_string(axis) + " must have size " +
+                       std::to_string(size) + ", got " + std::to_string(a.shape(axis)));
+}
+
+shape::Intrinsics intrinsics_of(const Array& k) {
+  if (k.ndim() != 1 || k.size() != 4) throw shape::Error("intrinsics: expected (fx, fy, cx, cy)");
+  shape::Intrinsics K;
+  K.fx = k.at(0);
+  K.fy = k.at(1);
+  K.cx = k.at(2);
+  K.cy = k.at(3);
+  return K;
+}
+
+shape::CarPose pose_of(const Array& p) {
+  if (p.ndim() != 1 || p.size() != 6) throw shape::Error("pose: expected [roll, pitch, yaw, tx, ty, tz]");
+  return shape::CarPose::from_array({p.at(0), p.at(1), p.at(2), p.at(3), p.at(4), p.at(5)});
+}
+
+Eigen::VectorXd vector_of(const Array& a, py::ssize_t size, const char* what) {
+  if (a.ndim() != 1 || a.size() != size)
+    throw shape::Error(std::string(what) + ": expected a vector of " + std::to_string(size));
+  return Eigen::Map<const Eigen::VectorXd>(a.data(), size);
+}
+
+Eigen::MatrixXd matrix_of(const Array& a, py::ssize_t cols, const char* what) {
+  if (a.ndim() != 2 || a.shape(1) != cols)
+    throw shape::Error(std::string(what) + ": expected an (m, " + std::to_string(cols) + ") array");
+  return as_rows(a, cols);
+}
+
+py::array_t<double> blend(const shape::ShapeBasis& b, const Array& p, const Array& c) {
+  const bool batch = is_batch(p, 1, "probabilities");
+  if (is_batch(c, 1, "coefficients") != batch)
+    throw shape::Error("blend: probabilities and coefficients must both be single or both batched");
+  const py::ssize_t N = batch ? p.shape(0) : 1, n = b.num_vertices();
+  require_shape(p, batch ? 1 : 0, b.num_clusters(), "probabilities");
+  require_shape(c, batch ? 1 : 0, b.num_components(), "coefficients");
+  if (batch) require_shape(c, 0, N, "coefficients");
+  py::array_t<double> out = batch ? py::array_t<double>({N, n, py::ssize_t(3)}) : py::array_t<double>({n, py::ssize_t(3)});
+  const ConstMap P = as_rows(p, b.num_clusters()), C = as_rows(c, b.num_components());
+  Map V(out.mutable_data(), N, 3 * n);
+  {
+    py::gil_scoped_release release;
+    b.blend_batch(P, C, V);
+  }
+  return out;
+}
+
+py::array_t<double> landmarks(const shape::ShapeBasis& b, const Array& v) {
+  const bool batch = is_batch(v, 2, "meshes");
+  const py::ssize_t N = batch ? v.shape(0) : 1;
+  require_shape(v, batch ? 1 : 0, b.num_vertices(), "meshes");
+  require_shape(v, batch ? 2 : 1, 3, "meshes");
+  py::array_t<double> out = batch ? py::array_t<double>({N, py::ssize_t(66), py::ssize_t(3)})
+                                  : py::array_t<double>({py::ssize_t(66), py::ssize_t(3)});
+  Map L(out.mutable_data(), N, 3 * 66);
+  b.landmarks_batch(as_rows(v, 3 * b.num_vertices()), L);
+  return out;
+}
+
+py::array_t<double> project(const Array& points, const Array& poses, const Array& intrinsics) {
+  const bool batch = is_batch(points, 2, "points");
+  if (is_batch(poses, 1, "poses") != batch)
+    throw shape::Error("project: points and poses must both be single or both batched");
+  const py::ssize_t N = batch ? points.shape(0) : 1, m = points.shape(batch ? 1 : 0);
+  require_shape(points, batch ? 2 : 1, 3, "points");
+  require_shape(poses, batch ? 1 : 0, 6, "poses");
+  if (batch) require_shape(poses, 0, N, "poses");
+  const shape::Intrinsics K = intrinsics_of(intrinsics);
+  py::array_t<double> out = batch ? py::array_t<double>({N, m, py::ssize_t(2)}) : py::array_t<double>({m, py::ssize_t(2)});
+  Map UV(out.mutable_data(), N, 2 * m);
+  shape::project_batch(as_rows(points, 3 * m), as_rows(poses, 6), K, UV);
+  return out;
+}
+
+}  // namespace
+
+PYBIND11_MODULE(shapekit, m) {
+  m.doc() = "shapekit runtime: GSNet's shape space (blend, landmarks, projection, losses, Jacobians)";
+  m.attr("__version__") = SHAPEKIT_VERSION;
+  py::register_exception<shape::Error>(m, "Error", PyExc_ValueError);
+
+  py::class_<shape::ShapeBasis>(m, "ShapeBasis")
+      .def(py::init([](const std::string& dir, double scale) {
+             shape::ShapeBasisOptions o;
+             o.scale = scale;
+             return shape::ShapeBasis::load(dir, o);
+           }),
+           py::arg("bundle"), py::arg("scale") = 1.0,
+           "Loads a shape bundle folder (GSNet's release: scale=1/0.35 for metres).")
+      .def_property_readonly("num_clusters", &shape::ShapeBasis::num_clusters)
+      .def_property_readonly("num_vertices", &shape::ShapeBasis::num_vertices)
+      .def_property_readonly("num_components", &shape::ShapeBasis::num_components)
+      .def_property_readonly("components",
+                             [](const shape::ShapeBasis& b) {
+                               std::vector<int> n;
+                               for (int k = 0; k < b.num_clusters(); ++k) n.push_back(b.components(k));
+                               return n;
+                             })
+      .def_property_readonly("component_offsets",
+                             [](const shape::ShapeBasis& b) {
+                               std::vector<int> o;
+                               for (int k = 0; k < b.num_clusters(); ++k) o.push_back(b.component_offset(k));
+                               return o;
+                             })
+      .def_property_readonly("scale", &shape::ShapeBasis::scale)
+      .def_property_readonly("faces", &shape::ShapeBasis::faces)
+      .def_property_readonly("landmark_ids", &shape::ShapeBasis::landmark_ids)
+      .def_property_readonly("wheel_regions",
+                             [](const shape::ShapeBasis& b) {
+                               std::vector<std::vector<int>> r(b.wheel_regions().vertices.begin(),
+                                                               b.wheel_regions().vertices.end());
+                               return r;
+                             })
+      .def_property_readonly("wheel_radius", [](const shape::ShapeBasis& b) { return b.wheel_regions().radius; })
+      .def("blend", &blend, py::arg("probs"), py::arg("coeffs"),
+           "V = scale · Σ_k p_k (mean_k + c_k B_k): (n, 3), or (N, n, 3) for (N, K) and (N, C) inputs.")
+      .def("landmarks", &landmarks, py::arg("vertices"), "The 66 landmark vertices: (66, 3) or (N, 66, 3).")
+      .def(
+          "blend_landmarks",
+          [](const shape::ShapeBasis& b, const Array& p, const Array& c) {
+            return b.blend_landmarks(vector_of(p, b.num_clusters(), "probabilities"),
+                                     vector_of(c, b.num_components(), "coefficients"));
+          },
+          py::arg("probs"), py::arg("coeffs"), "The 66 landmarks of the blend without the dense mesh.")
+      .def(
+          "blend_jacobian",
+          [](const shape::ShapeBasis& b, const Array& p, const Array& c) {
+            const auto J = b.blend_jacobian(vector_of(p, b.num_clusters(), "probabilities"),
+                                            vector_of(c, b.num_components(), "coefficients"));
+            return py::make_tuple(J.d_probs, J.d_coeffs);
+          },
+          py::arg("probs"), py::arg("coeffs"), "(dV/dp (3n, K), dV/dc (3n, C)), rows 3i + axis.")
+      .def(
+          "reprojection_gradient",
+          [](const shape::ShapeBasis& b, const Array& p, const Array& c, const Array& pose, const Array& K,
+             const Array& keypoints) {
+            const auto g = shape::reprojection_gradient(
+                b, vector_of(p, b.num_clusters(), "probabilities"), vector_of(c, b.num_components(), "coefficients"),
+                pose_of(pose), intrinsics_of(K), matrix_of(keypoints, 3, "keypoints"));
+            py::dict d;
+            d["loss"] = g.loss;
+            d["visible"] = g.visible;
+            d["d_probs"] = g.d_probs;
+            d["d_coeffs"] = g.d_coeffs;
+            d["d_translation"] = g.d_translation;
+            d["d_rotation"] = g.d_rotation;
+            return d;
+          },
+          py::arg("probs"), py::arg("coeffs"), py::arg("pose"), py::arg("intrinsics"), py::arg("keypoints"),
+          "GSNet's reprojection loss of the car against its 66×3 (u, v, visibility) keypoints, with gradients.")
+      .def(
+          "wheel_centroids",
+          [](const shape::ShapeBasis& b, const Array& v) {
+            return shape::wheel_centroids(matrix_of(v, 3, "vertices"), b.wheel_regions());
+          },
+          py::arg("vertices"), "Centroids of the four wheel regions (left front, left rear, right rear, right front).")
+      .def(
+          "wheel_plane_distance",
+          [](const shape::ShapeBasis& b, const Array& v) {
+            const auto r = shape::wheel_plane_distance(matrix_of(v, 3, "vertices"), b.wheel_regions());
+            return py::make_tuple(r.distance, r.gradient);
+          },
+          py::arg("vertices"), "Intra-instance term: (distance, d/d wheel centroids (4, 3)).");
+
+  m.def("project", &project, py::arg("points"), py::arg("pose"), py::arg("intrinsics"),
+        "ApolloCar3D projection: points (m, 3) or (N, m, 3) → (u, v) (m, 2) or (N, m, 2); NaN behind the camera.");
+  m.def(
+      "project_jacobian",
+      [](const Array& points, const Array& pose, const Array& K) {
+        const auto J = shape::project_with_jacobian(matrix_of(points, 3, "points"), pose_of(pose), intrinsics_of(K));
+        py::dict d;
+        d["uv"] = J.uv;
+        d["d_points"] = J.d_points;
+        d["d_translation"] = J.d_translation;
+        d["d_rotation"] = J.d_rotation;
+        return d;
+      },
+      py::arg("points"), py::arg("pose"), py::arg("intrinsics"),
+      "Projection with d(u, v)/d(points, translation, rotation), rows 2i (u) and 2i + 1 (v).");
+  m.def(
+      "reprojection_loss",
+      [](const Array& uv, const Array& keypoints) {
+        return shape::reprojection_loss(matrix_of(uv, 2, "uv"), matrix_of(keypoints, 3, "keypoints"));
+      },
+      py::arg("uv"), py::arg("keypoints"), "Σ over visible keypoints of the squared pixel error.");
+  m.def(
+      "plane_distance",
+      [](const Array& points) {
+        const Eigen::MatrixXd P = matrix_of(points, 3, "points");
+        if (P.rows() != 4) throw shape::Error("plane_distance: expected four points (4, 3)");
+        const auto r = shape::plane_distance(P);
+        return py::make_tuple(r.distance, r.gradient);
+      },
+      py::arg("points"),
+      "Inter-instance term: distance of the 4th point from the plane through the first three, with its gradient.");
+}
