@@ -1,0 +1,108 @@
+// shapekit eval --cad DIR --meshes DIR [--scale S] [--pattern GLOB] [--models CSV] [--json FILE]: compares
+// converted meshes with their CAD models (libshape/eval/evaluate_set.h) and prints a per-car table and the
+// set's mean and median.
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "apps/shapekit/command.h"
+#include "libshape/eval/evaluate_set.h"
+#include "libshape/io/atomic_write.h"
+
+namespace {
+
+struct Options {
+  std::string cad, meshes, pattern = "*.obj", models, json;
+  double scale = 1.0;
+  int threads = 0;
+  shape::EvalOptions eval;
+};
+
+std::string row(const std::string& name, const shape::ShapeEval& e) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "%-28s %7.4f %7.4f %8.4f %8.4f %8.4f %8.4f %7.2f", name.c_str(), e.iou, e.iou_min,
+                e.accuracy, e.completeness, e.chamfer, e.hausdorff95, e.seconds);
+  return buf;
+}
+
+void print_list(const char* what, const std::vector<std::string>& items) {
+  if (items.empty()) return;
+  std::cout << what << " (" << items.size() << "):";
+  for (const auto& s : items) std::cout << " " << s;
+  std::cout << "\n";
+}
+
+int run(const Options& o) {
+  const auto start = std::chrono::steady_clock::now();
+  const shape::MeshMatch match = shape::match_meshes(o.cad, o.meshes, o.pattern, o.models);
+  const std::vector<shape::CarEvaluation> cars = shape::evaluate_pairs(match.pairs, o.scale, o.eval, o.threads);
+  shape::EvalSummary summary = shape::summarize(cars);
+  summary.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  std::printf("%-28s %7s %7s %8s %8s %8s %8s %7s\n", "car", "IoU", "IoUmin", "acc(m)", "comp(m)", "chamf(m)",
+              "H95(m)", "time(s)");
+  for (const auto& c : cars)
+    std::cout << (c.result ? row(c.pair.name, *c.result) : c.pair.name + "  FAILED: " + c.error) << "\n";
+  if (summary.evaluated > 0) {
+    std::cout << row("mean", summary.mean) << "\n" << row("median", summary.median) << "\n";
+  }
+  std::printf("%d evaluated, %d failed, %zu CAD models without a mesh, %zu meshes without a CAD model; %.1f s wall\n",
+              summary.evaluated, summary.failed, match.missing_meshes.size(), match.missing_cad.size(),
+              summary.wall_seconds);
+  print_list("CAD models without a mesh", match.missing_meshes);
+  print_list("meshes without a CAD model", match.missing_cad);
+
+  if (!o.json.empty()) {
+    nlohmann::json j;
+    j["cad"] = o.cad;
+    j["meshes"] = o.meshes;
+    j["pattern"] = o.pattern;
+    j["models"] = o.models;
+    j["scale"] = o.scale;
+    j["options"] = shape::to_json(o.eval);
+    j["cars"] = nlohmann::json::array();
+    for (const auto& c : cars) {
+      nlohmann::json car = {{"name", c.pair.name}, {"cad", c.pair.cad.string()}, {"mesh", c.pair.mesh.string()}};
+      if (c.result) car["result"] = shape::to_json(*c.result);
+      else car["error"] = c.error;
+      j["cars"].push_back(car);
+    }
+    j["summary"] = shape::to_json(summary);
+    j["missing_meshes"] = match.missing_meshes;
+    j["missing_cad"] = match.missing_cad;
+    shape::write_text_atomically(o.json, j.dump(2) + "\n");
+  }
+  if (summary.failed > 0) {
+    std::cerr << "shapekit eval: " << summary.failed << " car(s) failed:";
+    for (const auto& c : cars)
+      if (!c.result) std::cerr << " " << c.pair.name;
+    std::cerr << std::endl;
+    return 1;
+  }
+  return 0;
+}
+
+shapekit::Command cmd(
+    "eval", "Compare converted meshes with their CAD models: 100-view silhouette IoU, distances to the outer surface",
+    [](CLI::App& app) {
+      auto o = std::make_shared<Options>();
+      app.add_option("--cad", o->cad, "folder of CAD models (.json ApolloCar3D or any mesh format)")->required();
+      app.add_option("--meshes", o->meshes, "folder of converted meshes")->required();
+      app.add_option("--scale", o->scale, "multiplies the meshes' coordinates (GSNet's release: 2.857142857142857)");
+      app.add_option("--pattern", o->pattern, "glob selecting the mesh files (default *.obj)");
+      app.add_option("--models", o->models,
+                     "car_models.csv: meshes are named {id}.obj and matched to CAD models through the table");
+      app.add_option("--json", o->json, "also write per-car figures and the summary to this JSON file");
+      app.add_option("--threads", o->threads, "OpenMP threads over cars (0: all cores)");
+      app.add_option("--views", o->eval.views, "IoU viewpoints (default 100)");
+      app.add_option("--res", o->eval.resolution, "IoU image size in pixels (default 256)");
+      app.add_option("--samples", o->eval.mesh_samples, "surface samples on each converted mesh (default 20000)");
+      app.add_option("--seed", o->eval.seed, "sampling seed (default 1)");
+      return [o] { return run(*o); };
+    });
+
+}  // namespace

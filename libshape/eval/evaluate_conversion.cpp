@@ -1,0 +1,98 @@
+#include "libshape/eval/evaluate_conversion.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <string>
+#include <vector>
+
+#include "libshape/core/error.h"
+#include "libshape/eval/outer_surface.h"
+#include "libshape/eval/point_mesh_distance.h"
+#include "libshape/eval/sample_surface.h"
+#include "libshape/eval/silhouette_iou.h"
+#include "libshape/io/read_mesh.h"
+#include "libshape/render/camera.h"
+
+namespace shape {
+namespace {
+
+// Linear interpolation between order statistics (numpy's default percentile).
+double percentile(const Eigen::VectorXd& values, double q) {
+  std::vector<double> v(values.data(), values.data() + values.size());
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const size_t lo = static_cast<size_t>(std::floor(pos));
+  const size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+void check_options(const EvalOptions& o) {
+  auto require = [](bool ok, const std::string& what) {
+    if (!ok) throw Error("evaluate_conversion: option " + what);
+  };
+  require(o.views >= 1, "views must be at least 1");
+  require(o.resolution >= 1, "resolution must be positive");
+  require(o.camera_distance > 1, "camera_distance must exceed 1 (the cameras would be inside the CAD's bounding sphere)");
+  require(o.phase >= 0 && o.phase < 1, "phase must be in [0, 1)");
+  require(o.visibility_views >= 1, "visibility_views must be at least 1");
+  require(o.visibility_resolution >= 1, "visibility_resolution must be positive");
+  require(o.depth_tolerance >= 0, "depth_tolerance must be non-negative");
+  require(o.mesh_samples >= 1, "mesh_samples must be at least 1");
+  require(o.cad_candidates >= 1, "cad_candidates must be at least 1");
+}
+
+// The cameras of sphere_cameras, scaled to the CAD's bounding sphere and moved to look at its centre.
+std::vector<Camera> cameras_around(const Eigen::Vector3d& centre, double radius, int n, const EvalOptions& o) {
+  std::vector<Camera> cams = sphere_cameras(n, o.camera_distance * radius, o.viewing_angle_deg, o.phase);
+  for (Camera& c : cams) c.eye += centre;
+  return cams;
+}
+
+}  // namespace
+
+ShapeEval evaluate_conversion(const Eigen::MatrixXd& cadV, const Eigen::MatrixXi& cadF, const Eigen::MatrixXd& V,
+                              const Eigen::MatrixXi& F, const EvalOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  check_options(options);
+  validate_mesh_data(cadV, cadF, "CAD mesh");
+  validate_mesh_data(V, F, "converted mesh");
+
+  // The CAD's bounding box over the vertices its faces use: stray unreferenced vertices do not move it.
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = Eigen::Vector3d::Constant(-INFINITY);
+  for (Eigen::Index f = 0; f < cadF.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      lo = lo.cwiseMin(cadV.row(cadF(f, k)).transpose());
+      hi = hi.cwiseMax(cadV.row(cadF(f, k)).transpose());
+    }
+  const Eigen::Vector3d centre = 0.5 * (lo + hi);
+  const double radius = 0.5 * (hi - lo).norm();
+  if (!(radius > 0)) throw Error("evaluate_conversion: the CAD's bounding box has zero extent");
+
+  ShapeEval r;
+  const std::vector<double> ious =
+      silhouette_ious(V, F, cadV, cadF, cameras_around(centre, radius, options.views, options), options.resolution);
+  r.iou = std::accumulate(ious.begin(), ious.end(), 0.0) / static_cast<double>(ious.size());
+  r.iou_min = *std::min_element(ious.begin(), ious.end());
+
+  const OuterSurface outer =
+      outer_surface(cadV, cadF, cameras_around(centre, radius, options.visibility_views, options),
+                    options.visibility_resolution, options.cad_candidates, options.seed,
+                    options.depth_tolerance * radius);
+  const SurfaceSamples mesh_points = sample_surface(V, F, options.mesh_samples, options.seed + 1);
+  const Eigen::VectorXd to_cad = point_mesh_distances(mesh_points.points, cadV, cadF, outer.face_seen);
+  const Eigen::VectorXd to_mesh = point_mesh_distances(outer.samples.points, V, F);
+  r.accuracy = to_cad.mean();
+  r.completeness = to_mesh.mean();
+  r.chamfer = 0.5 * (r.accuracy + r.completeness);
+  r.hausdorff95 = std::max(percentile(to_cad, 0.95), percentile(to_mesh, 0.95));
+  r.mesh_samples = static_cast<int>(mesh_points.points.rows());
+  r.cad_outer_samples = static_cast<int>(outer.samples.points.rows());
+  r.cad_outer_area = outer.area;
+  r.cad_area = outer.total_area;
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return r;
+}
+
+}  // namespace shape

@@ -1,0 +1,58 @@
+#pragma once
+// How well a converted mesh reproduces its CAD model: ApolloCar3D's shape measure (mean silhouette IoU over
+// fixed viewpoints) and surface distances to the CAD's outer surface, in metres.
+//
+// Frame: both meshes are in the CAD's frame, in metres. The cameras are fixed by the CAD alone: they look at
+// the centre c of the CAD's bounding box from distance camera_distance · r, r = half the box's diagonal (the
+// radius of a sphere around the whole CAD), so both meshes are seen by the same cameras and the framing does
+// not depend on the car's size. With the defaults (2.2 r, 30° half field of view) the CAD's bounding sphere
+// subtends at most 27° from the centre of the image: the car fills most of the frame and stays inside it.
+#include <cstdint>
+
+#include <Eigen/Core>
+
+namespace shape {
+
+struct EvalOptions {
+  // Silhouette IoU: sphere_cameras(views, camera_distance · r, viewing_angle_deg, phase). The phase rotates
+  // the lattice away from the training views' (phase 0), so no evaluation view is a training view.
+  int views = 100;
+  int resolution = 256;             // IoU image size in pixels (square)
+  double camera_distance = 2.2;     // in units of r
+  double viewing_angle_deg = 30.0;  // half field of view
+  double phase = 0.5;
+  // Outer CAD surface (eval/outer_surface.h): visibility_views cameras on the same sphere at
+  // visibility_resolution, depth tolerance in units of r (0.005 r ≈ 1.3 cm on a 4.6 m car, about one
+  // pixel's footprint at that resolution).
+  int visibility_views = 200;
+  int visibility_resolution = 512;
+  double depth_tolerance = 0.005;
+  // Surface distances: mesh_samples points on the converted mesh; cad_candidates points on the whole CAD,
+  // of which the visible ones are the outer-surface samples.
+  int mesh_samples = 20000;
+  int cad_candidates = 40000;
+  std::uint64_t seed = 1;
+};
+
+struct ShapeEval {
+  double iou = 0;           // mean over the views
+  double iou_min = 0;       // worst view
+  double accuracy = 0;      // mean distance, converted-mesh samples → CAD outer faces (m)
+  double completeness = 0;  // mean distance, CAD outer samples → converted mesh (m)
+  double chamfer = 0;       // (accuracy + completeness) / 2 (m)
+  double hausdorff95 = 0;   // max of the two directed 95th-percentile distances (m)
+  int mesh_samples = 0;
+  int cad_outer_samples = 0;
+  double cad_area = 0;        // whole CAD surface (m²)
+  double cad_outer_area = 0;  // its visible part (estimate, m²)
+  double seconds = 0;         // wall time of this evaluation
+};
+
+// Evaluates the converted mesh (V, F) against the CAD (cadV, cadF), both in the CAD's frame in metres.
+// Deterministic for given options (fixed seed; independent of the thread count).
+// Throws shape::Error when either mesh is malformed (validate_mesh_data), an option is out of range, the
+// CAD's bounding box has zero extent or its faces no area, or a view sees neither mesh.
+ShapeEval evaluate_conversion(const Eigen::MatrixXd& cadV, const Eigen::MatrixXi& cadF, const Eigen::MatrixXd& V,
+                              const Eigen::MatrixXi& F, const EvalOptions& options = {});
+
+}  // namespace shape

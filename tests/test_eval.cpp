@@ -1,0 +1,373 @@
+// Evaluation (libshape/eval): mesh quality checks, sampling, silhouette IoU, outer-surface distances, the
+// set evaluation and `shapekit eval`.
+#include <cmath>
+#include <fstream>
+#include <limits>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "libshape/core/error.h"
+#include "libshape/eval/evaluate_conversion.h"
+#include "libshape/eval/evaluate_set.h"
+#include "libshape/eval/match_meshes.h"
+#include "libshape/eval/mesh_quality.h"
+#include "libshape/eval/point_mesh_distance.h"
+#include "libshape/eval/sample_surface.h"
+#include "libshape/io/read_mesh.h"
+#include "libshape/io/write_mesh.h"
+#include "libshape/template/spherified_cube.h"
+#include "test_support.h"
+
+namespace {
+
+using Eigen::MatrixXd;
+using Eigen::MatrixXi;
+namespace fs = std::filesystem;
+
+void octahedron(MatrixXd& V, MatrixXi& F) {
+  V.resize(6, 3);
+  V << 1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1;
+  F.resize(8, 3);
+  F << 0, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4, 2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 5;
+}
+
+// A consistently oriented tetrahedron on the given corners.
+void tetrahedron(const Eigen::Matrix<double, 4, 3>& corners, MatrixXd& V, MatrixXi& F) {
+  V = corners;
+  F.resize(4, 3);
+  F << 0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3;
+}
+
+void append(MatrixXd& V, MatrixXi& F, const MatrixXd& V2, const MatrixXi& F2) {
+  const Eigen::Index n = V.rows(), m = F.rows();
+  V.conservativeResize(n + V2.rows(), 3);
+  V.bottomRows(V2.rows()) = V2;
+  F.conservativeResize(m + F2.rows(), 3);
+  F.bottomRows(F2.rows()) = F2.array() + static_cast<int>(n);
+}
+
+// A car-sized closed ellipsoid (half-extents 0.9 × 0.7 × 2.3 m).
+void ellipsoid(MatrixXd& V, MatrixXi& F, int n = 10) {
+  shape::make_spherified_cube(n, V, F);
+  V = V * Eigen::Vector3d(0.9, 0.7, 2.3).asDiagonal();
+}
+
+shape::EvalOptions quick_options() {
+  shape::EvalOptions o;
+  o.views = 20;
+  o.visibility_views = 40;
+  o.visibility_resolution = 256;
+  o.mesh_samples = 4000;
+  o.cad_candidates = 8000;
+  return o;
+}
+
+// --- mesh quality ---------------------------------------------------------------------------------------
+
+TEST(MeshQuality, FlippedFacesOfADeformedOctahedron) {
+  MatrixXd V, D;
+  MatrixXi F;
+  octahedron(V, F);
+  EXPECT_EQ(shape::count_flipped_faces(V, V, F), 0);
+  D = V;
+  D.row(4) << 0, 0, -2;  // the top vertex pushed through the bottom: its four faces turn over
+  EXPECT_EQ(shape::count_flipped_faces(V, D, F), 4);
+  D = V;
+  D.col(0) *= -1;  // a mirror image reverses every face
+  EXPECT_EQ(shape::count_flipped_faces(V, D, F), 8);
+  D = V;
+  D.row(4) << 0, 0, 0;  // collapsed onto the equator: degenerate, not flipped
+  EXPECT_EQ(shape::count_flipped_faces(V, D, F), 0);
+}
+
+TEST(MeshQuality, FlippedFacesRejectsMismatchedInput) {
+  MatrixXd V;
+  MatrixXi F;
+  octahedron(V, F);
+  EXPECT_THROW(shape::count_flipped_faces(V, V.topRows(5), F), shape::Error);
+  MatrixXi bad = F;
+  bad(0, 0) = 6;
+  EXPECT_THROW(shape::count_flipped_faces(V, V, bad), shape::Error);
+}
+
+TEST(MeshQuality, SelfIntersectionsOfTwoTetrahedra) {
+  Eigen::Matrix<double, 4, 3> a, b;
+  a << 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1;
+  // B's apex pokes up through A's bottom face: B's three side faces each cross that one face of A.
+  b << 0.2, 0.2, 0.1, -0.3, -0.3, -1, 1.0, -0.3, -1, -0.3, 1.0, -1;
+  MatrixXd V, V2;
+  MatrixXi F, F2;
+  tetrahedron(a, V, F);
+  EXPECT_EQ(shape::count_self_intersections(V, F), 0);
+  tetrahedron(b, V2, F2);
+  append(V, F, V2, F2);
+  EXPECT_EQ(shape::count_self_intersections(V, F), 3);
+  V.bottomRows(4).col(2).array() -= 1.0;  // moved apart
+  EXPECT_EQ(shape::count_self_intersections(V, F), 0);
+}
+
+TEST(MeshQuality, SelfIntersectionsOfADentedSphere) {
+  MatrixXd V;
+  MatrixXi F;
+  shape::make_spherified_cube(6, V, F);
+  EXPECT_EQ(shape::count_self_intersections(V, F), 0);
+  Eigen::Index top;
+  V.col(1).maxCoeff(&top);
+  V.row(top) << 0, -1.5, 0;  // pulled through the far side of the sphere
+  EXPECT_GT(shape::count_self_intersections(V, F), 0);
+}
+
+TEST(MeshQuality, SelfIntersectionsRejectsNonManifoldAndBadInput) {
+  MatrixXd V(5, 3);
+  V << 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, -1, 0, 0, 0, 1;
+  MatrixXi F(3, 3);  // three faces on the edge (0, 1)
+  F << 0, 1, 2, 1, 0, 3, 0, 1, 4;
+  EXPECT_THROW(shape::count_self_intersections(V, F), shape::Error);
+  MatrixXi repeated(1, 3);
+  repeated << 0, 0, 1;
+  EXPECT_THROW(shape::count_self_intersections(V, repeated), shape::Error);
+  MatrixXd nan = V;
+  nan(0, 0) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(shape::count_self_intersections(nan, F.topRows(1)), shape::Error);
+}
+
+// --- sampling and distances --------------------------------------------------------------------------------
+
+TEST(SampleSurface, DeterministicAndOnTheSurface) {
+  MatrixXd V;
+  MatrixXi F;
+  octahedron(V, F);
+  const shape::SurfaceSamples a = shape::sample_surface(V, F, 500, 7), b = shape::sample_surface(V, F, 500, 7);
+  EXPECT_EQ(a.points, b.points);
+  EXPECT_EQ(a.faces, b.faces);
+  EXPECT_NE(shape::sample_surface(V, F, 500, 8).points, a.points);
+  // The octahedron is |x| + |y| + |z| = 1; every face gets a share near its 1/8 of the area.
+  EXPECT_LT((a.points.cwiseAbs().rowwise().sum().array() - 1.0).abs().maxCoeff(), 1e-12);
+  for (int f = 0; f < 8; ++f) EXPECT_NEAR((a.faces.array() == f).count(), 500 / 8.0, 30);
+  EXPECT_THROW(shape::sample_surface(V, F, 0, 1), shape::Error);
+  EXPECT_THROW(shape::sample_surface(MatrixXd::Zero(6, 3), F, 10, 1), shape::Error);
+}
+
+TEST(PointMeshDistance, KnownDistancesAndFaceSelection) {
+  MatrixXd V(3, 3);
+  V << 0, 0, 0, 1, 0, 0, 0, 1, 0;
+  MatrixXi F(1, 3);
+  F << 0, 1, 2;
+  MatrixXd P(3, 3);
+  P << 0.2, 0.2, 0.5, 2, 0, 0, -1, -1, 0;
+  const Eigen::VectorXd d = shape::point_mesh_distances(P, V, F);
+  EXPECT_NEAR(d(0), 0.5, 1e-12);
+  EXPECT_NEAR(d(1), 1.0, 1e-12);
+  EXPECT_NEAR(d(2), std::sqrt(2.0), 1e-12);
+  EXPECT_THROW(shape::point_mesh_distances(P, V, F, {false}), shape::Error);
+  EXPECT_THROW(shape::point_mesh_distances(P, V, F, {true, true}), shape::Error);
+}
+
+// --- evaluate_conversion ---------------------------------------------------------------------------------
+
+TEST(EvaluateConversion, MeshAgainstItselfIsPerfect) {
+  MatrixXd V;
+  MatrixXi F;
+  ellipsoid(V, F);
+  const shape::ShapeEval e = shape::evaluate_conversion(V, F, V, F, quick_options());
+  EXPECT_EQ(e.iou, 1.0);
+  EXPECT_EQ(e.iou_min, 1.0);
+  EXPECT_LT(e.accuracy, 1e-9);
+  EXPECT_LT(e.completeness, 1e-9);
+  EXPECT_LT(e.hausdorff95, 1e-9);
+  EXPECT_GT(e.cad_outer_samples, 0.99 * quick_options().cad_candidates);  // a convex surface is all outer
+}
+
+TEST(EvaluateConversion, ShiftedCopyLosesIoU) {
+  MatrixXd V;
+  MatrixXi F;
+  ellipsoid(V, F);
+  MatrixXd shifted = V;
+  shifted.col(2).array() += 0.3;  // 30 cm along the car
+  const shape::ShapeEval e = shape::evaluate_conversion(V, F, shifted, F, quick_options());
+  EXPECT_LT(e.iou, 0.97);
+  EXPECT_GT(e.iou, 0.6);
+  EXPECT_LT(e.iou_min, e.iou);
+  EXPECT_GT(e.chamfer, 0.01);
+}
+
+TEST(EvaluateConversion, OffsetSphereGivesTheOffset) {
+  MatrixXd V;
+  MatrixXi F;
+  shape::make_spherified_cube(16, V, F);
+  V *= 2.0;
+  const MatrixXd outer = V * 1.05;  // 10 cm further out everywhere
+  const shape::ShapeEval e = shape::evaluate_conversion(V, F, outer, F, quick_options());
+  EXPECT_NEAR(e.accuracy, 0.1, 0.003);
+  EXPECT_NEAR(e.completeness, 0.1, 0.003);
+  EXPECT_DOUBLE_EQ(e.chamfer, 0.5 * (e.accuracy + e.completeness));
+  EXPECT_NEAR(e.hausdorff95, 0.1, 0.005);
+  EXPECT_LT(e.iou, 0.95);
+}
+
+TEST(EvaluateConversion, InteriorPartsAreNotOuterSurface) {
+  MatrixXd V, inner;
+  MatrixXi F, innerF;
+  ellipsoid(V, F);
+  ellipsoid(inner, innerF, 4);
+  inner *= 0.4;  // a part no camera sees, like a seat inside a closed body
+  MatrixXd cadV = V;
+  MatrixXi cadF = F;
+  append(cadV, cadF, inner, innerF);
+  const shape::ShapeEval e = shape::evaluate_conversion(cadV, cadF, V, F, quick_options());
+  EXPECT_EQ(e.iou, 1.0);
+  EXPECT_LT(e.completeness, 1e-9);  // the hidden part is not counted as missing from the converted mesh
+  EXPECT_LT(e.accuracy, 1e-9);
+  EXPECT_LT(e.cad_outer_area, 0.9 * e.cad_area);
+}
+
+TEST(EvaluateConversion, BadInputThrows) {
+  MatrixXd V;
+  MatrixXi F;
+  ellipsoid(V, F, 4);
+  MatrixXd nan = V;
+  nan(3, 1) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(shape::evaluate_conversion(V, F, nan, F), shape::Error);
+  EXPECT_THROW(shape::evaluate_conversion(V, F, V, MatrixXi(0, 3)), shape::Error);
+  EXPECT_THROW(shape::evaluate_conversion(MatrixXd::Ones(V.rows(), 3), F, V, F), shape::Error);  // zero extent
+  shape::EvalOptions o;
+  o.views = 0;
+  EXPECT_THROW(shape::evaluate_conversion(V, F, V, F, o), shape::Error);
+  o = {};
+  o.camera_distance = 0.5;
+  EXPECT_THROW(shape::evaluate_conversion(V, F, V, F, o), shape::Error);
+}
+
+TEST(EvaluateConversion, RealCarAgainstGsnetRelease) {
+  SHAPEKIT_REQUIRE_SHARED();
+  MatrixXd cadV, V;
+  MatrixXi cadF, F;
+  shape::read_mesh(shape::test::apollo_dir() / "car_models_json" / "aodi-a6.json", cadV, cadF);
+  shape::read_mesh(shape::test::gsnet_dir() / "car_deform_result" / "17.obj", V, F);  // id 17 = aodi-a6
+  V /= 0.35;
+  shape::EvalOptions o = quick_options();
+  o.views = 100;
+  const shape::ShapeEval e = shape::evaluate_conversion(cadV, cadF, V, F, o);
+  EXPECT_GT(e.iou, 0.9);
+  EXPECT_LT(e.chamfer, 0.1);
+  // GSNet's mesh left in its 0.35 scale is far off: the measure must see it.
+  const shape::ShapeEval wrong = shape::evaluate_conversion(cadV, cadF, V * 0.35, F, o);
+  EXPECT_LT(wrong.iou, 0.5);
+  EXPECT_GT(wrong.chamfer, 0.3);
+}
+
+// --- matching and the set --------------------------------------------------------------------------------
+
+void write_tiny_obj(const fs::path& path) {
+  MatrixXd V;
+  MatrixXi F;
+  octahedron(V, F);
+  shape::write_obj(path, V, F);
+}
+
+TEST(MatchMeshes, ByStemAndByModelTable) {
+  shape::test::TempDir cad("eval-cad"), meshes("eval-meshes");
+  write_tiny_obj(cad / "alpha.obj");
+  write_tiny_obj(cad / "beta.obj");
+  std::ofstream(cad / "README.txt") << "not a mesh\n";
+  write_tiny_obj(meshes / "alpha.obj");
+  write_tiny_obj(meshes / "gamma.obj");
+  std::ofstream(meshes / "alpha.json") << "{}\n";  // deform's sidecar, not selected by *.obj
+  shape::MeshMatch m = shape::match_meshes(cad.path(), meshes.path());
+  ASSERT_EQ(m.pairs.size(), 1u);
+  EXPECT_EQ(m.pairs[0].name, "alpha");
+  EXPECT_EQ(m.pairs[0].mesh, meshes / "alpha.obj");
+  EXPECT_EQ(m.missing_meshes, std::vector<std::string>{"beta"});
+  EXPECT_EQ(m.missing_cad, std::vector<std::string>{"gamma.obj"});
+  EXPECT_THROW(shape::match_meshes(cad.path(), meshes.path(), "z*.obj"), shape::Error);  // nothing selected
+
+  std::ofstream(cad / "models.csv") << "id,name,category,category_id\n3,beta,2x,0\n";
+  write_tiny_obj(meshes / "3.obj");
+  write_tiny_obj(meshes / "4.obj");
+  m = shape::match_meshes(cad.path(), meshes.path(), "*.obj", cad / "models.csv");
+  ASSERT_EQ(m.pairs.size(), 1u);
+  EXPECT_EQ(m.pairs[0].name, "beta");
+  EXPECT_EQ(m.missing_meshes, std::vector<std::string>{"alpha"});
+  EXPECT_EQ(m.missing_cad, (std::vector<std::string>{"4.obj", "alpha.obj", "gamma.obj"}));
+}
+
+TEST(MatchMeshes, BadFoldersAndAmbiguities) {
+  shape::test::TempDir cad("eval-cad"), meshes("eval-meshes");
+  EXPECT_THROW(shape::match_meshes(cad / "absent", meshes.path()), shape::Error);
+  EXPECT_THROW(shape::match_meshes(cad.path(), meshes / "absent"), shape::Error);
+  EXPECT_THROW(shape::match_meshes(cad.path(), meshes.path()), shape::Error);  // both empty: no match
+  write_tiny_obj(cad / "alpha.obj");
+  write_tiny_obj(cad / "alpha.ply");
+  write_tiny_obj(meshes / "alpha.obj");
+  EXPECT_THROW(shape::match_meshes(cad.path(), meshes.path()), shape::Error);  // two CAD files, one stem
+}
+
+TEST(EvaluatePairs, FailuresStayPerCarAndSummaryUsesTheRest) {
+  shape::test::TempDir dir("eval-pairs");
+  MatrixXd V;
+  MatrixXi F;
+  ellipsoid(V, F, 6);
+  shape::write_obj(dir / "cad.obj", V, F);
+  shape::write_obj(dir / "half.obj", V * 0.5, F);
+  std::ofstream(dir / "broken.obj") << "v 0 0 0\nf 1 2 3\n";
+  const std::vector<shape::MeshPair> pairs = {{"a", dir / "cad.obj", dir / "half.obj"},
+                                              {"b", dir / "cad.obj", dir / "broken.obj"},
+                                              {"c", dir / "cad.obj", dir / "half.obj"}};
+  const auto cars = shape::evaluate_pairs(pairs, 2.0, quick_options(), 2);  // scale 2 restores the CAD
+  ASSERT_EQ(cars.size(), 3u);
+  ASSERT_TRUE(cars[0].result && cars[2].result);
+  EXPECT_FALSE(cars[1].result);
+  EXPECT_NE(cars[1].error.find("broken.obj"), std::string::npos);
+  EXPECT_EQ(cars[0].result->iou, 1.0);
+  const shape::EvalSummary s = shape::summarize(cars);
+  EXPECT_EQ(s.evaluated, 2);
+  EXPECT_EQ(s.failed, 1);
+  EXPECT_EQ(s.mean.iou, 1.0);
+  EXPECT_THROW(shape::evaluate_pairs(pairs, 0.0, quick_options()), shape::Error);
+}
+
+// --- CLI --------------------------------------------------------------------------------------------------
+
+TEST(EvalCli, MissingFoldersAndNoMatches) {
+  shape::test::TempDir dir("eval-cli");
+  auto r = shape::test::run_cli("eval --cad '" + (dir / "nope").string() + "' --meshes '" + dir.path().string() + "'");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("not a directory"), std::string::npos) << r.output;
+  fs::create_directory(dir / "cad");
+  write_tiny_obj(dir / "cad" / "alpha.obj");
+  r = shape::test::run_cli("eval --cad '" + (dir / "cad").string() + "' --meshes '" + dir.path().string() + "'");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("corresponds to a CAD model"), std::string::npos) << r.output;
+}
+
+TEST(EvalCli, GsnetReleaseThroughModelTable) {
+  SHAPEKIT_REQUIRE_SHARED();
+  shape::test::TempDir dir("eval-cli");
+  fs::copy_file(shape::test::gsnet_dir() / "car_deform_result" / "17.obj", dir / "17.obj");
+  std::ofstream(dir / "18.obj") << "v 0 0 0\n";  // unreadable: fails on its own
+  std::ofstream(dir / "999.obj") << "v 0 0 0\n";  // no such id
+  const fs::path json = dir / "out" / "eval.json";
+  const auto r = shape::test::run_cli("eval --cad '" + (shape::test::apollo_dir() / "car_models_json").string() +
+                                      "' --meshes '" + dir.path().string() + "' --models '" +
+                                      (shape::test::apollo_dir() / "car_models.csv").string() +
+                                      "' --scale 2.857142857142857 --views 30 --json '" + json.string() + "'");
+  EXPECT_EQ(r.status, 1) << r.output;  // one car failed
+  EXPECT_NE(r.output.find("aodi-a6"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("FAILED"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("1 evaluated, 1 failed, 77 CAD models without a mesh, 1 meshes without a CAD model"),
+            std::string::npos)
+      << r.output;
+  std::ifstream in(json);
+  ASSERT_TRUE(in) << "no JSON written";
+  const nlohmann::json j = nlohmann::json::parse(in);
+  ASSERT_EQ(j["cars"].size(), 2u);
+  EXPECT_EQ(j["cars"][0]["name"], "aodi-a6");
+  EXPECT_GT(j["cars"][0]["result"]["iou"].get<double>(), 0.9);
+  EXPECT_TRUE(j["cars"][1].contains("error"));
+  EXPECT_EQ(j["summary"]["evaluated"], 1);
+  EXPECT_EQ(j["missing_cad"], nlohmann::json::array({"999.obj"}));
+  EXPECT_EQ(j["options"]["views"], 30);
+}
+
+}  // namespace
