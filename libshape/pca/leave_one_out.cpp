@@ -45,8 +45,13 @@ LooComparison leave_one_out_comparison(const Eigen::MatrixXd& X, const Eigen::Ve
   for (int i = 0; i < n; ++i) members[labels[i]].push_back(i);
 
   LooComparison out;
-  for (const auto& rows : members)
-    if (!rows.empty()) out.single_components += fit_pca(rows_except(X, rows, -1), options).size();
+  out.divide_conquer_fit.resize(n);
+  for (const auto& rows : members) {
+    if (rows.empty()) continue;
+    const PcaModel m = fit_pca(rows_except(X, rows, -1), options);
+    out.single_components += m.size();
+    for (int i : rows) out.divide_conquer_fit[i] = projection_error_mm(m, X.row(i));
+  }
   out.retrieval.resize(n);
   out.single_pca.resize(n);
   out.divide_conquer.resize(n);
@@ -57,6 +62,9 @@ LooComparison leave_one_out_comparison(const Eigen::MatrixXd& X, const Eigen::Ve
   single.explained_variance = 1.0;  // exactly single_components (unless the data has fewer directions)
   std::vector<int> everyone(n);
   for (int i = 0; i < n; ++i) everyone[i] = i;
+  const PcaModel global = fit_pca(X, single);
+  out.single_pca_fit.resize(n);
+  for (int i = 0; i < n; ++i) out.single_pca_fit[i] = projection_error_mm(global, X.row(i));
 
 #pragma omp parallel for schedule(dynamic)
   for (int i = 0; i < n; ++i) {

@@ -20,6 +20,10 @@ struct LooComparison {
   Eigen::VectorXd divide_conquer;   // its cluster's PCA refitted without it (same PcaOptions rule)
   Eigen::VectorXi divide_components;  // components the refitted cluster basis kept, per row
   int single_components = 0;        // = sum over clusters of the components fitted on all members
+  // In-sample (the car is in the data its space was fitted to): the optimistic figure a training-set
+  // evaluation reports, kept beside the honest one to show the gap.
+  Eigen::VectorXd single_pca_fit;
+  Eigen::VectorXd divide_conquer_fit;
 };
 
 // X: n × 3V meshes in metres; labels: cluster per row in [0, k). Cars are projected (least squares) onto the

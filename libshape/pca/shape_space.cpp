@@ -109,7 +109,7 @@ void write_shape_bundle(const std::filesystem::path& dir, const ShapeSpace& spac
   j["format"] = "shapekit shape bundle (GSNet layout)";
   j["scale"] = output_scale;
   j["units"] = output_scale == 1.0 ? "metres, CAD frame" : "CAD frame metres times scale";
-  j["vertices"] = space.F.size() ? space.clusters.front().pca.mean.size() / 3 : 0;
+  j["vertices"] = space.clusters.empty() ? 0 : space.clusters.front().pca.mean.size() / 3;
   j["blend"] = "V = sum_k p_k * (mean_k + c_k . B_k)";
   j["pca"] = {{"max_components", space.options.max_components},
               {"explained_variance", space.options.explained_variance}};
@@ -118,27 +118,32 @@ void write_shape_bundle(const std::filesystem::path& dir, const ShapeSpace& spac
                  {"single_pca", number_or_null(mean_over(space.loo.single_pca, all))},
                  {"single_pca_components", space.loo.single_components},
                  {"divide_and_conquer", number_or_null(mean_over(space.loo.divide_conquer, all))},
+                 {"in_sample_single_pca", number_or_null(mean_over(space.loo.single_pca_fit, all))},
+                 {"in_sample_divide_and_conquer", number_or_null(mean_over(space.loo.divide_conquer_fit, all))},
                  {"units", "millimetres, CAD frame (independent of scale)"}};
   write_text_atomically(dir / "basis.json", j.dump(2) + "\n");
 }
 
 std::string loo_table(const ShapeSpace& space) {
   std::ostringstream o;
-  o << "| cluster | members | components | retrieval (mm) | single PCA (mm) | divide-and-conquer (mm) |\n"
-    << "|---|---|---|---|---|---|\n";
+  o << "| cluster | members | components | retrieval (mm) | single PCA (mm) | divide-and-conquer (mm) "
+       "| in-sample single PCA (mm) | in-sample divide-and-conquer (mm) |\n"
+    << "|---|---|---|---|---|---|---|---|\n";
+  const auto row = [&](const std::vector<int>& rows) {
+    return mm(mean_over(space.loo.retrieval, rows)) + " | " + mm(mean_over(space.loo.single_pca, rows)) + " | " +
+           mm(mean_over(space.loo.divide_conquer, rows)) + " | " + mm(mean_over(space.loo.single_pca_fit, rows)) +
+           " | " + mm(mean_over(space.loo.divide_conquer_fit, rows)) + " |\n";
+  };
   std::vector<int> all;
   int components = 0;
   for (std::size_t k = 0; k < space.clusters.size(); ++k) {
     const ShapeCluster& c = space.clusters[k];
     all.insert(all.end(), c.rows.begin(), c.rows.end());
     components += c.pca.size();
-    o << "| " << k << " | " << c.rows.size() << " | " << c.pca.size() << " | "
-      << mm(mean_over(space.loo.retrieval, c.rows)) << " | " << mm(mean_over(space.loo.single_pca, c.rows)) << " | "
-      << mm(mean_over(space.loo.divide_conquer, c.rows)) << " |\n";
+    o << "| " << k << " | " << c.rows.size() << " | " << c.pca.size() << " | " << row(c.rows);
   }
   o << "| all | " << all.size() << " | " << components << " (single PCA: " << space.loo.single_components << ") | "
-    << mm(mean_over(space.loo.retrieval, all)) << " | " << mm(mean_over(space.loo.single_pca, all)) << " | "
-    << mm(mean_over(space.loo.divide_conquer, all)) << " |\n";
+    << row(all);
   return o.str();
 }
 

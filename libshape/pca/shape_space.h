@@ -50,8 +50,8 @@ ShapeSpace build_shape_space(const MeshSet& set, const Clustering& clustering, c
 // written or output_scale <= 0.
 void write_shape_bundle(const std::filesystem::path& dir, const ShapeSpace& space, double output_scale = 1.0);
 
-// The LOO comparison as a Markdown table: per cluster and overall, mean millimetres of retrieval, one PCA
-// and divide-and-conquer, with members and components.
+// The comparison as a Markdown table: per cluster and overall, with members and components, the mean
+// millimetres of leave-one-out retrieval, one PCA and divide-and-conquer, then the two in-sample figures.
 std::string loo_table(const ShapeSpace& space);
 
 }  // namespace shape
