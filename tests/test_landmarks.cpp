@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include <Eigen/Geometry>
+#include <omp.h>
 #include <nlohmann/json.hpp>
 
 #include "libshape/core/error.h"
@@ -255,6 +256,30 @@ TEST(VoteLandmarks, TiesGoToTheSmallerDistanceThenTheLowerId) {
   label_at_vertex(b, 0, m, hi);
   v = vote_landmarks(m, {a, b}, camera());
   EXPECT_EQ(v.keypoints[0].landmark(), lo);  // equal votes and distances
+}
+
+TEST(VoteLandmarks, SameResultForAnyThreadCount) {
+  const CarMeshes m = sphere_meshes();
+  std::vector<CarAnnotation> cars;
+  for (int c = 0; c < 40; ++c) {
+    CarAnnotation car = car_at(c, 0.05 * (c % 7) - 0.15, 0.13 * c);
+    const auto front = vertices_with_visibility(m, car, true);
+    for (int k = 0; k < 66; ++k) label_at_vertex(car, k, m, front[(k * 7 + c) % front.size()], 0.01 * (c % 5));
+    cars.push_back(car);
+  }
+  VoteOptions o;
+  o.direction = VoteDirection::VertexToKeypoint;  // many ballots per keypoint: sums depend on merge order
+  omp_set_num_threads(1);
+  const LandmarkVote one = vote_landmarks(m, cars, camera(), o);
+  omp_set_num_threads(2);
+  const LandmarkVote two = vote_landmarks(m, cars, camera(), o);
+  for (int k = 0; k < 66; ++k) {
+    ASSERT_EQ(one.keypoints[k].candidates.size(), two.keypoints[k].candidates.size());
+    for (size_t i = 0; i < one.keypoints[k].candidates.size(); ++i) {
+      EXPECT_EQ(one.keypoints[k].candidates[i].vertex, two.keypoints[k].candidates[i].vertex);
+      EXPECT_EQ(one.keypoints[k].candidates[i].distance_px, two.keypoints[k].candidates[i].distance_px);
+    }
+  }
 }
 
 TEST(VoteLandmarks, RefusesCarsItCannotProject) {

@@ -4,8 +4,8 @@
 //
 // Two kinds of bad input are kept apart. A file whose structure is wrong (not JSON, no `images` /
 // `annotations` arrays, a field of the wrong type, duplicate ids) cannot be read safely: shape::Error. A
-// single car whose data is unusable (keypoints not 66 × 3, an unknown model id, a bad pose, an image of the
-// wrong size or none at all) is skipped and recorded in an InputIssues log, because the other cars are still
+// single car whose data is unusable (keypoints not 66 × 3, an unknown model id, a bad pose or bbox, an image
+// of the wrong size or none at all) is skipped and recorded in an InputIssues log, because the other cars are still
 // good evidence; callers report the counts and refuse when nothing usable remains.
 #include <algorithm>
 #include <array>
@@ -64,7 +64,7 @@ Intrinsics read_camera_intrinsics(const std::filesystem::path& path);
 
 // Reads keypoints_vote.json. A car is skipped (recorded in `issues`) when its keypoints are not 66 × 3 finite
 // numbers with visibility 0, 1 or 2, its category_id is not an id of `models`, its pose is not 6 finite
-// numbers, its image_id names no image, or its image's size differs from `K`'s (the intrinsics would not
+// numbers, its bbox not 4 finite numbers with w, h > 0, its image_id names no image, or its image's size differs from `K`'s (the intrinsics would not
 // apply). Throws shape::Error naming the file on a missing/unreadable file, malformed JSON, a missing
 // `images`/`annotations` array, an entry missing a required field or holding the wrong type, or a duplicate
 // image or annotation id.
