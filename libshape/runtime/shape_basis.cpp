@@ -139,14 +139,16 @@ void ShapeBasis::blend_batch(const Eigen::Ref<const RowMatrixXd>& probs, const E
   check_inputs(probs, coeffs);
   if (out.rows() != probs.rows() || out.cols() != S_.cols())
     throw Error("blend: output must be " + std::to_string(probs.rows()) + "×" + std::to_string(S_.cols()));
-  // [p | p_k · c_k] times the stacked [means; bases]: the whole batch in one GEMM (a GEMV for one car).
+  // [p | p_k · c_k] times the stacked [means; bases], one GEMV per car: as fast as one GEMM for a 32-deep
+  // product, bit-identical for a car alone or in a batch, and single-threaded on purpose: Eigen's OpenMP GEMM
+  // ran 5× slower than one thread on the shared 2-core machine, and batch parallelism is the caller's.
   const int K = num_clusters();
   RowMatrixXd A(probs.rows(), K + num_components_);
   A.leftCols(K) = probs;
   for (int k = 0; k < K; ++k)
     A.middleCols(K + offsets_[k], components_[k]) =
         coeffs.middleCols(offsets_[k], components_[k]).array().colwise() * probs.col(k).array();
-  out.noalias() = A * S_;
+  for (Eigen::Index i = 0; i < A.rows(); ++i) out.row(i).noalias() = A.row(i) * S_;
 }
 
 Eigen::MatrixXd ShapeBasis::blend(const Eigen::VectorXd& probs, const Eigen::VectorXd& coeffs) const {

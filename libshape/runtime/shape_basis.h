@@ -61,8 +61,8 @@ class ShapeBasis {
 
   // One car: probs (K), coeffs (C) → V (n×3). Throws shape::Error on wrong sizes or non-finite values.
   Eigen::MatrixXd blend(const Eigen::VectorXd& probs, const Eigen::VectorXd& coeffs) const;
-  // N cars: probs N×K, coeffs N×C → out N×3n (one GEMM with the stacked basis). Throws as blend, and when
-  // out is not N×3n.
+  // N cars: probs N×K, coeffs N×C → out N×3n (a product with the stacked basis; single-threaded, each car
+  // bit-identical to its blend alone). Throws as blend, and when out is not N×3n.
   void blend_batch(const Eigen::Ref<const RowMatrixXd>& probs, const Eigen::Ref<const RowMatrixXd>& coeffs,
                    Eigen::Ref<RowMatrixXd> out) const;
 
