@@ -67,7 +67,12 @@ shapekit::Command cmd(
         shape::ProgressLog log(std::cerr, o->quiet ? shape::LogMode::Quiet
                                           : o->log_json ? shape::LogMode::Json : shape::LogMode::Text);
         const shape::BuildSummary s = shape::build_bundle(b, log);
-        if (!o->quiet && !o->log_json)
+        if (o->log_json)
+          std::cerr << nlohmann::json{{"event", "finished"}, {"complete", s.complete}, {"out", b.out.string()},
+                                      {"cars", s.cars}, {"computed", s.computed}, {"reused", s.reused},
+                                      {"imported", s.imported}}.dump()
+                    << std::endl;
+        else if (!o->quiet)
           std::cout << (s.complete ? "bundle" : "shard") << " written to " << b.out.string() << ": " << s.cars
                     << " cars (" << s.computed << " converted, " << s.reused << " done before, " << s.imported
                     << " from shards)" << std::endl;

@@ -38,10 +38,17 @@ nlohmann::json car_json(const ProceduralCar& car) {
 
 // A pose that puts the car upright on the road in front of the camera, inside the image.
 CarPose draw_pose(const ProceduralCar& car, const Intrinsics& K, std::mt19937_64& rng) {
+  // The heading turns the car about the camera's vertical axis, which is `pitch` in this convention; the
+  // model's y points down, so roll ≈ π stands it upright. Headings beyond ±π/2 are written as ApolloCar3D
+  // writes them, (roll, pitch, yaw) ≈ (0, π − heading, π), the same rotation with pitch in [−π/2, π/2].
   CarPose pose;
-  pose.roll = kPi + portable_uniform(rng, -0.04, 0.04);  // with the model's y pointing down, roll ≈ π is upright
-  pose.pitch = portable_uniform(rng, -0.05, 0.05);
-  pose.yaw = portable_uniform(rng, -kPi, kPi);
+  const double heading = portable_uniform(rng, -kPi, kPi);
+  const double tilt_x = portable_uniform(rng, -0.03, 0.03), tilt_z = portable_uniform(rng, -0.03, 0.03);
+  if (std::abs(heading) <= kPi / 2) {
+    pose.roll = kPi + tilt_x, pose.pitch = heading, pose.yaw = tilt_z;
+  } else {
+    pose.roll = tilt_x, pose.pitch = (heading > 0 ? kPi : -kPi) - heading, pose.yaw = kPi + tilt_z;
+  }
   const double tz = portable_uniform(rng, 7, 22);
   const double height = car.V.col(1).maxCoeff() - car.V.col(1).minCoeff();
   const double camera_height = 1.6;  // metres above the road; camera y points down
