@@ -24,7 +24,7 @@ row() {  # label meshes scale split [extra args...]
   "$cli" landmarks --meshes "$meshes" --scale "$scale" --annotations "$apollo/keypoints_vote.json" \
     --models "$apollo/car_models.csv" --intrinsics "$apollo/camera_intrinsic.json" --out "$work/out" \
     --split "$split" --reference "$gsnet/kpts_mapping/kpts_mapping.npy" --reference-meshes "$gsnet/car_deform_result" \
-    --reference-scale 2.857142857142857 "$@" >/dev/null
+    --reference-scale 2.857142857142857 "$@" >/dev/null 2>&1
   /usr/bin/python3 - "$work/out/landmarks.json" "$label" "$split" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1]))
