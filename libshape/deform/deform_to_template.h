@@ -65,6 +65,8 @@ struct DeformResult {
                                         // stage's resolution, after the last step
   int iterations = 0;                   // Adam steps taken
   double seconds = 0;                   // wall time of the optimization
+  double cpu_seconds = 0;               // CPU time of the calling thread (all of it when views run serially,
+                                        // as inside a parallel loop over cars)
 };
 
 DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::MatrixXi& cadF,

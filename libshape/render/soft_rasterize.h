@@ -24,10 +24,19 @@ struct SoftRasterSettings {
   double cull_eps = 1e-4;
 };
 
+// One (pixel, face) pair that was not culled, as the backward pass replays it: D = sigmoid(x), x = δ d²/σ,
+// the nearest edge's endpoints a, b (vertex indices), the parameter t of the nearest point q = a + t(b − a)
+// and p − q in normalized image units.
+struct SoftPair {
+  int pixel, a, b;
+  double D, dx_dd2, t, rx, ry;  // dx_dd2 = δ/σ
+};
+
 struct SoftSilhouette {
   int width = 0, height = 0;
   std::vector<double> alpha;              // A_i, row-major, row 0 at the top (as rasterize_faces)
-  std::vector<double> log_transmittance;  // log(1 − A_i), what the backward pass needs
+  std::vector<double> log_transmittance;  // log(1 − A_i)
+  std::vector<SoftPair> pairs;            // for soft_rasterize_backward
 };
 
 // Renders the soft silhouette of the triangles F of world-space points V (n×3) seen by `camera`. Faces
@@ -36,12 +45,14 @@ struct SoftSilhouette {
 // index of F is out of range.
 SoftSilhouette soft_rasterize(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Camera& camera,
                               const SoftRasterSettings& settings);
+// The same into `out`, reusing its buffers (an optimization loop renders thousands of times).
+void soft_rasterize(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Camera& camera,
+                    const SoftRasterSettings& settings, SoftSilhouette& out);
 
 // Backward pass of soft_rasterize: given dL/dA (one value per pixel) and the forward result for the same
-// V, F, camera and settings, ADDS dL/dV (n×3, through the perspective projection) to `dL_dV`, which must
+// V, camera and settings, ADDS dL/dV (n×3, through the perspective projection) to `dL_dV`, which must
 // be n×3. Throws shape::Error when the sizes disagree.
-void soft_rasterize_backward(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Camera& camera,
-                             const SoftRasterSettings& settings, const SoftSilhouette& forward,
+void soft_rasterize_backward(const Eigen::MatrixXd& V, const Camera& camera, const SoftSilhouette& forward,
                              const std::vector<double>& dL_dalpha, Eigen::MatrixXd& dL_dV);
 
 }  // namespace shape

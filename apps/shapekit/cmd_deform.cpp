@@ -1,0 +1,189 @@
+// shapekit deform --cad FILE_OR_DIR... --out DIR [...]: converts CAD models to the template's topology
+// (libshape/deform/deform_to_template.h), one car per thread, writing DIR/<stem>.obj and DIR/<stem>.json.
+#include <algorithm>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <omp.h>
+
+#include "apps/shapekit/command.h"
+#include "libshape/core/error.h"
+#include "libshape/deform/deform_to_template.h"
+#include "libshape/eval/mesh_quality.h"
+#include "libshape/io/atomic_write.h"
+#include "libshape/io/read_mesh.h"
+#include "libshape/io/write_mesh.h"
+#include "libshape/mesh/mesh_info.h"
+#include "libshape/template/load_template.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Options {
+  std::vector<std::string> cad;
+  std::string out, templ;
+  int views = 0, res = 0, iters = 0, threads = 2, views_per_iteration = -1;
+  unsigned seed = 0;
+  bool reference = false;
+};
+
+// Files named on the command line, and the mesh files (.json, .obj) directly inside named folders, sorted.
+std::vector<fs::path> expand_inputs(const std::vector<std::string>& args) {
+  std::vector<fs::path> files;
+  for (const auto& a : args) {
+    if (fs::is_directory(a)) {
+      std::vector<fs::path> in_dir;
+      for (const auto& e : fs::directory_iterator(a)) {
+        const auto ext = e.path().extension().string();
+        if (e.is_regular_file() && (ext == ".json" || ext == ".obj")) in_dir.push_back(e.path());
+      }
+      std::sort(in_dir.begin(), in_dir.end());
+      if (in_dir.empty()) throw shape::Error("'" + a + "': folder holds no .json or .obj mesh");
+      files.insert(files.end(), in_dir.begin(), in_dir.end());
+    } else {
+      files.emplace_back(a);
+    }
+  }
+  return files;
+}
+
+// --res sets the last stage's resolution (earlier stages keep their ratio to it, σ scales with the pixel
+// area); --iters sets the total step count, split over the stages in their original proportions.
+shape::DeformOptions make_options(const Options& o) {
+  shape::DeformOptions d = o.reference ? shape::reference_deform_options() : shape::DeformOptions();
+  if (o.views > 0) d.views = o.views;
+  if (o.views_per_iteration >= 0) d.views_per_iteration = o.views_per_iteration;
+  d.seed = o.seed;
+  if (o.res > 0) {
+    const double f = static_cast<double>(o.res) / d.stages.back().resolution;
+    for (auto& s : d.stages) {
+      s.resolution = std::max(4, static_cast<int>(std::lround(s.resolution * f)));
+      s.sigma /= f * f;
+    }
+  }
+  if (o.iters > 0) {
+    int total = 0;
+    for (const auto& s : d.stages) total += s.iterations;
+    int left = o.iters;
+    for (size_t i = 0; i < d.stages.size(); ++i) {
+      const int n = i + 1 == d.stages.size() ? left
+                                             : static_cast<int>(std::lround(static_cast<double>(o.iters) * d.stages[i].iterations / total));
+      d.stages[i].iterations = std::min(n, left);
+      left -= d.stages[i].iterations;
+    }
+  }
+  return d;
+}
+
+nlohmann::json options_json(const shape::DeformOptions& d, bool reference) {
+  nlohmann::json j;
+  j["configuration"] = reference ? "softras-reference" : "default";
+  j["views"] = d.views;
+  j["views_per_iteration"] = d.views_per_iteration;
+  j["camera_distance"] = d.camera_distance;
+  j["viewing_angle_deg"] = d.viewing_angle_deg;
+  j["stages"] = nlohmann::json::array();
+  for (const auto& s : d.stages) j["stages"].push_back({{"resolution", s.resolution}, {"sigma", s.sigma}, {"iterations", s.iterations}});
+  j["laplacian_weight"] = d.laplacian_weight;
+  j["flatten_weight"] = d.flatten_weight;
+  j["adam"] = {{"lr", d.lr}, {"beta1", d.beta1}, {"beta2", d.beta2}};
+  j["init"] = d.init == shape::DeformInit::Template ? "template" : "bounding-ellipsoid";
+  j["init_fill"] = d.init_fill;
+  j["cull_eps"] = d.cull_eps;
+  j["seed"] = d.seed;
+  return j;
+}
+
+struct Setup {
+  Eigen::MatrixXd V;
+  Eigen::MatrixXi F;
+};
+
+nlohmann::json convert_one(const fs::path& file, const Setup& t, const shape::DeformOptions& d, bool reference,
+                           const fs::path& out_dir) {
+  Eigen::MatrixXd V;
+  Eigen::MatrixXi F;
+  shape::read_mesh(file, V, F);
+  const shape::DeformResult r = shape::deform_to_template(V, F, t.V, t.F, d);
+  const std::string stem = file.stem().string();
+  shape::write_obj(out_dir / (stem + ".obj"), r.V, r.F);
+
+  nlohmann::json j;
+  j["input"] = file.string();
+  j["output"] = (out_dir / (stem + ".obj")).string();
+  j["parameters"] = options_json(d, reference);
+  j["normalization"] = {{"center", {r.center.x(), r.center.y(), r.center.z()}},
+                        {"scale", r.scale},
+                        {"note", "normalized = (cad - center) * scale; the .obj is in the CAD frame, metres"}};
+  j["losses"] = {{"neg_iou", r.iou_loss}, {"laplacian", r.laplacian_loss}, {"flatten", r.flatten_loss}, {"total", r.total_loss}};
+  j["iterations"] = r.iterations;
+  j["seconds"] = r.seconds;
+  j["cpu_seconds"] = r.cpu_seconds;
+  const shape::MeshInfo info = shape::mesh_info(r.V, r.F);
+  j["quality"] = {{"train_iou", r.train_iou},
+                  {"closed", info.closed},
+                  {"genus", info.genus ? nlohmann::json(*info.genus) : nlohmann::json(nullptr)},
+                  {"flipped_faces", shape::count_flipped_faces(t.V, r.V, r.F)},
+                  {"self_intersections", shape::count_self_intersections(r.V, r.F)}};
+  shape::write_text_atomically(out_dir / (stem + ".json"), j.dump(2) + "\n");
+  return j;
+}
+
+shapekit::Command cmd(
+    "deform", "Convert CAD models to the template's topology by soft-silhouette deformation", [](CLI::App& app) {
+      auto o = std::make_shared<Options>();
+      app.add_option("--cad", o->cad, "CAD mesh files or folders of them (.json ApolloCar3D, .obj)")->required();
+      app.add_option("--out", o->out, "output folder (<stem>.obj and <stem>.json per car)")->required();
+      app.add_option("--template", o->templ, "template mesh (closed genus 0; default: the 1352-vertex cube sphere)");
+      app.add_option("--views", o->views, "training views (default 24; reference 120)");
+      app.add_option("--views-per-iter", o->views_per_iteration, "views rendered per step, 0 = all");
+      app.add_option("--res", o->res, "final resolution (earlier stages scale with it)");
+      app.add_option("--iters", o->iters, "total optimization steps, split over the stages");
+      app.add_option("--threads", o->threads, "cars converted in parallel (default 2)")->check(CLI::Range(1, 256));
+      app.add_option("--seed", o->seed, "seed of the per-step view subsets");
+      app.add_flag("--reference", o->reference, "SoftRas demo_deform's configuration (120 views, 64², σ 1e-4, 2000 steps)");
+      return [o] {
+        const auto files = expand_inputs(o->cad);
+        Setup t;
+        shape::load_template(o->templ, t.V, t.F);
+        const shape::DeformOptions d = make_options(*o);
+        fs::create_directories(o->out);
+        std::vector<std::string> errors(files.size());
+        std::mutex log;
+        int done = 0;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(o->threads)
+        for (int i = 0; i < static_cast<int>(files.size()); ++i) {
+          std::string line;
+          try {
+            const auto j = convert_one(files[i], t, d, o->reference, o->out);
+            char buf[256];
+            std::snprintf(buf, sizeof buf, "ok  %s: train IoU %.4f, loss %.4f, %d steps, %.1f s (%.1f s CPU), %d flipped, %d self-intersections",
+                          files[i].stem().string().c_str(), j["quality"]["train_iou"].get<double>(),
+                          j["losses"]["total"].get<double>(), j["iterations"].get<int>(), j["seconds"].get<double>(),
+                          j["cpu_seconds"].get<double>(), j["quality"]["flipped_faces"].get<int>(), j["quality"]["self_intersections"].get<int>());
+            line = buf;
+          } catch (const std::exception& e) {
+            errors[i] = e.what();
+            line = "FAIL " + files[i].string() + ": " + e.what();
+          }
+          std::lock_guard<std::mutex> lock(log);
+          std::cerr << "[" << ++done << "/" << files.size() << "] " << line << std::endl;
+        }
+        int failed = 0;
+        for (size_t i = 0; i < files.size(); ++i)
+          if (!errors[i].empty()) {
+            if (failed++ == 0) std::cerr << "shapekit deform: failed:\n";
+            std::cerr << "  " << files[i].string() << ": " << errors[i] << "\n";
+          }
+        std::cout << "converted " << files.size() - failed << " of " << files.size() << " into " << o->out << std::endl;
+        return failed ? 1 : 0;
+      };
+    });
+
+}  // namespace

@@ -1,0 +1,163 @@
+// Deformation: regularizer gradients, a short conversion of a synthetic and of a real car, bad input per car
+// in the CLI.
+#include <cmath>
+#include <fstream>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "libshape/core/error.h"
+#include "libshape/deform/deform_to_template.h"
+#include "libshape/deform/mesh_regularizers.h"
+#include "libshape/io/read_mesh.h"
+#include "libshape/mesh/mesh_info.h"
+#include "libshape/template/load_template.h"
+#include "libshape/template/spherified_cube.h"
+#include "test_support.h"
+
+namespace {
+
+// A short schedule that still converges on a car: coarse-to-fine, 150 steps, 16 views.
+shape::DeformOptions short_options() {
+  shape::DeformOptions o;
+  o.views = 16;
+  o.stages = {{32, 4e-4, 80}, {64, 1e-4, 70}};
+  return o;
+}
+
+// An axis-aligned box as a 12-triangle soup (8 shared corners), half extents h.
+void box(const Eigen::Vector3d& h, Eigen::MatrixXd& V, Eigen::MatrixXi& F) {
+  V.resize(8, 3);
+  for (int i = 0; i < 8; ++i) V.row(i) << (i & 1 ? h.x() : -h.x()), (i & 2 ? h.y() : -h.y()), (i & 4 ? h.z() : -h.z());
+  F.resize(12, 3);
+  F << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5;
+}
+
+TEST(MeshRegularizers, GradientsMatchFiniteDifferences) {
+  Eigen::MatrixXd V;
+  Eigen::MatrixXi F;
+  shape::make_spherified_cube(3, V, F);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0, 0.05);
+  for (int i = 0; i < V.rows(); ++i)
+    for (int k = 0; k < 3; ++k) V(i, k) += noise(rng);
+  const shape::MeshRegularizers reg(static_cast<int>(V.rows()), F);
+  for (int which = 0; which < 2; ++which) {
+    auto value = [&](const Eigen::MatrixXd& X, Eigen::MatrixXd* g) {
+      return which == 0 ? reg.laplacian(X, 1.0, g) : reg.flatten(X, 1.0, g);
+    };
+    Eigen::MatrixXd g = Eigen::MatrixXd::Zero(V.rows(), 3), fd(V.rows(), 3);
+    value(V, &g);
+    const double h = 1e-6;
+    for (int i = 0; i < V.rows(); ++i)
+      for (int k = 0; k < 3; ++k) {
+        Eigen::MatrixXd P = V, M = V;
+        P(i, k) += h;
+        M(i, k) -= h;
+        fd(i, k) = (value(P, nullptr) - value(M, nullptr)) / (2 * h);
+      }
+    ASSERT_GT(fd.norm(), 1e-6);
+    EXPECT_LT((g - fd).norm() / fd.norm(), 1e-5) << (which == 0 ? "laplacian" : "flatten");
+  }
+  // The fine sphere is smooth, every dihedral near π: a tiny loss per edge (4050 edges).
+  shape::make_spherified_cube(15, V, F);
+  const shape::MeshRegularizers fine(static_cast<int>(V.rows()), F);
+  EXPECT_LT(fine.flatten(V) / 4050.0, 1e-3);
+}
+
+TEST(DeformToTemplate, FitsABoxAndKeepsTheTopology) {
+  Eigen::MatrixXd V, T;
+  Eigen::MatrixXi F, TF;
+  box({0.9, 0.6, 2.0}, V, F);
+  shape::load_template("", T, TF);
+  const auto r = shape::deform_to_template(V, F, T, TF, short_options());
+  EXPECT_EQ(r.F, TF);
+  EXPECT_EQ(r.V.rows(), T.rows());
+  EXPECT_NEAR(r.scale, 1.0 / 4.0, 1e-12);
+  EXPECT_GT(r.train_iou, 0.93);
+  EXPECT_TRUE(shape::mesh_info(r.V, r.F).closed);
+  // Back in the CAD frame: the bounding box roughly the box's.
+  const Eigen::RowVector3d lo = r.V.colwise().minCoeff(), hi = r.V.colwise().maxCoeff();
+  EXPECT_NEAR(hi.z() - lo.z(), 4.0, 0.25);
+  EXPECT_NEAR(hi.x() - lo.x(), 1.8, 0.2);
+}
+
+TEST(DeformToTemplate, IsDeterministic) {
+  Eigen::MatrixXd V, T;
+  Eigen::MatrixXi F, TF;
+  box({0.9, 0.6, 2.0}, V, F);
+  shape::load_template("", T, TF);
+  auto o = short_options();
+  o.views_per_iteration = 5;
+  o.stages = {{32, 4e-4, 20}};
+  const auto a = shape::deform_to_template(V, F, T, TF, o);
+  const auto b = shape::deform_to_template(V, F, T, TF, o);
+  EXPECT_EQ(a.V, b.V);
+  o.seed = 1;
+  EXPECT_NE(shape::deform_to_template(V, F, T, TF, o).V, a.V);
+}
+
+TEST(DeformToTemplate, RejectsBadInput) {
+  Eigen::MatrixXd V, T;
+  Eigen::MatrixXi F, TF;
+  shape::load_template("", T, TF);
+  box({1, 1, 1}, V, F);
+  Eigen::MatrixXd Vnan = V;
+  Vnan(3, 1) = std::nan("");
+  EXPECT_THROW(shape::deform_to_template(Vnan, F, T, TF, short_options()), shape::Error);
+  Eigen::MatrixXd Vflat = Eigen::MatrixXd::Zero(8, 3);
+  EXPECT_THROW(shape::deform_to_template(Vflat, F, T, TF, short_options()), shape::Error);
+  EXPECT_THROW(shape::deform_to_template(V, Eigen::MatrixXi(0, 3), T, TF, short_options()), shape::Error);
+  // A template with a hole.
+  EXPECT_THROW(shape::deform_to_template(V, F, T, TF.topRows(TF.rows() - 1), short_options()), shape::Error);
+  auto o = short_options();
+  o.stages.clear();
+  EXPECT_THROW(shape::deform_to_template(V, F, T, TF, o), shape::Error);
+  o = short_options();
+  o.lr = std::nan("");
+  EXPECT_THROW(shape::deform_to_template(V, F, T, TF, o), shape::Error);
+  // Divergence: a learning rate so large that the loss becomes NaN is reported, not returned.
+  o = short_options();
+  o.lr = 1e300;
+  o.stages = {{32, 4e-4, 5}};
+  EXPECT_THROW(shape::deform_to_template(V, F, T, TF, o), shape::Error);
+}
+
+TEST(DeformToTemplate, ConvertsARealCar) {
+  SHAPEKIT_REQUIRE_SHARED();
+  Eigen::MatrixXd V, T;
+  Eigen::MatrixXi F, TF;
+  shape::read_mesh(shape::test::apollo_dir() / "car_models_json" / "aodi-a6.json", V, F);
+  shape::load_template("", T, TF);
+  const auto r = shape::deform_to_template(V, F, T, TF, short_options());
+  EXPECT_GT(r.train_iou, 0.93);
+  EXPECT_LT(r.iou_loss, 0.1);
+  EXPECT_TRUE(shape::mesh_info(r.V, r.F).closed);
+}
+
+TEST(DeformCli, ConvertsGoodCarsAndListsBadOnes) {
+  SHAPEKIT_REQUIRE_SHARED();
+  shape::test::TempDir dir("deform");
+  {
+    std::ofstream(dir / "nan.json") << R"({"car_type": "2x", "vertices": [[0,0,0],[1,0,0],[0,1,NaN]], "faces": [[1,2,3]]})";
+    std::ofstream(dir / "flat.json") << R"({"car_type": "2x", "vertices": [[0,0,0],[1,0,0],[2,0,0]], "faces": [[1,2,3]]})";
+  }
+  const auto car = (shape::test::apollo_dir() / "car_models_json" / "aodi-a6.json").string();
+  const auto res = shape::test::run_cli("deform --cad " + car + " '" + (dir / "nan.json").string() + "' '" +
+                                        (dir / "flat.json").string() + "' --out '" + (dir / "out").string() +
+                                        "' --iters 40 --views 8 --res 32");
+  EXPECT_EQ(res.status, 1) << res.output;
+  EXPECT_NE(res.output.find("failed"), std::string::npos) << res.output;
+  EXPECT_NE(res.output.find("flat.json"), std::string::npos) << res.output;
+  EXPECT_NE(res.output.find("nan.json"), std::string::npos) << res.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "out" / "aodi-a6.obj"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "out" / "aodi-a6.json"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "out" / "flat.obj"));
+  Eigen::MatrixXd V;
+  Eigen::MatrixXi F;
+  shape::read_mesh(dir / "out" / "aodi-a6.obj", V, F);
+  EXPECT_EQ(V.rows(), 1352);
+  EXPECT_EQ(F.rows(), 2700);
+}
+
+}  // namespace
