@@ -91,6 +91,28 @@ TEST(LeaveOneOut, SeparateSubspacesFavourDivideAndConquer) {
   EXPECT_THROW(shape::leave_one_out_comparison(X, labels.head(5), o), shape::Error);
 }
 
+// The folds are computed through the Gram matrix; they must equal refitting fit_pca without the car.
+TEST(LeaveOneOut, EqualsExplicitRefit) {
+  const Eigen::MatrixXd X = low_rank(14, 12, 6, 0.3, 8);
+  Eigen::VectorXi labels(14);
+  labels << 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1;
+  shape::PcaOptions o;
+  o.explained_variance = 0.8;
+  o.max_components = 4;
+  const shape::LooComparison c = shape::leave_one_out_comparison(X, labels, o);
+  for (int i = 0; i < 14; ++i) {
+    std::vector<int> rows;
+    for (int j = 0; j < 14; ++j)
+      if (j != i && labels[j] == labels[i]) rows.push_back(j);
+    Eigen::MatrixXd T(static_cast<Eigen::Index>(rows.size()), X.cols());
+    for (std::size_t j = 0; j < rows.size(); ++j) T.row(static_cast<Eigen::Index>(j)) = X.row(rows[j]);
+    const shape::PcaModel m = shape::fit_pca(T, o);
+    EXPECT_EQ(c.divide_components[i], m.size());
+    EXPECT_NEAR(c.divide_conquer[i], shape::mean_vertex_error_mm(X.row(i), m.reconstruct(m.project(X.row(i)))), 1e-8);
+    EXPECT_GT(c.divide_conquer[i], 0.0);
+  }
+}
+
 TEST(LeaveOneOut, MeanVertexErrorInMillimetres) {
   Eigen::RowVectorXd a = Eigen::RowVectorXd::Zero(6), b(6);
   b << 0.003, 0.004, 0, 0, 0, 0.001;  // vertex 0 moved 5 mm, vertex 1 moved 1 mm

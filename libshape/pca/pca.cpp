@@ -1,5 +1,7 @@
 #include "libshape/pca/pca.h"
 
+#include <algorithm>
+
 #include <Eigen/SVD>
 
 #include "libshape/core/error.h"
@@ -12,6 +14,19 @@ Eigen::MatrixXd PcaModel::project(const Eigen::MatrixXd& X) const {
 
 Eigen::MatrixXd PcaModel::reconstruct(const Eigen::MatrixXd& C) const {
   return (C * components).rowwise() + mean;
+}
+
+int select_components(const Eigen::VectorXd& variances, Eigen::Index samples, const PcaOptions& options) {
+  const double total = variances.sum();
+  if (variances.size() == 0 || !(total > 0)) return 0;
+  const Eigen::Index cap = std::min<Eigen::Index>({options.max_components, samples - 1, variances.size()});
+  // A direction carrying a negligible share of the variance is an artefact of rounding, not a shape mode.
+  const double negligible = 1e-12 * variances[0];
+  Eigen::Index r = 0;
+  double cumulative = 0;
+  while (r < cap && variances[r] > negligible && cumulative < options.explained_variance * total)
+    cumulative += variances[r++];
+  return static_cast<int>(r);
 }
 
 PcaModel fit_pca(const Eigen::MatrixXd& X, const PcaOptions& options) {
@@ -35,14 +50,7 @@ PcaModel fit_pca(const Eigen::MatrixXd& X, const PcaOptions& options) {
   m.total_variance = all.sum();
   if (!(m.total_variance > 0)) return m;
 
-  const Eigen::Index cap = std::min<Eigen::Index>({options.max_components, n - 1, all.size()});
-  // A direction carrying a negligible share of the variance is an artefact of rounding, not a shape mode.
-  const double negligible = 1e-12 * all[0];
-  Eigen::Index r = 0;
-  double cumulative = 0;
-  while (r < cap && all[r] > negligible && cumulative < options.explained_variance * m.total_variance)
-    cumulative += all[r++];
-
+  const Eigen::Index r = select_components(all, n, options);
   m.components = svd.matrixV().leftCols(r).transpose();
   for (Eigen::Index i = 0; i < r; ++i) {
     Eigen::Index arg;

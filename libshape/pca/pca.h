@@ -23,6 +23,10 @@ struct PcaModel {
   Eigen::MatrixXd reconstruct(const Eigen::MatrixXd& C) const;   // n × d from n × r coefficients
 };
 
+// How many leading components fit_pca keeps, given all variances in decreasing order (their sum is the
+// total) from `samples` rows: the rule described at fit_pca.
+int select_components(const Eigen::VectorXd& variances, Eigen::Index samples, const PcaOptions& options);
+
 // Fits mean and basis to the n rows of X. r = the fewest components reaching options.explained_variance,
 // capped by options.max_components and n − 1, and never a direction of (numerically) zero variance. Each
 // component's sign makes its largest-magnitude entry positive, so the basis is reproducible.
