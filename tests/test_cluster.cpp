@@ -11,6 +11,7 @@
 #include "libshape/cluster/normalize_shapes.h"
 #include "libshape/cluster/silhouette.h"
 #include "libshape/core/error.h"
+#include "libshape/io/car_models.h"
 #include "libshape/io/write_mesh.h"
 #include "tests/test_support.h"
 
@@ -210,6 +211,26 @@ TEST(MeshSet, BadInputNamesTheFile) {
     EXPECT_NE(r.output.find("fewer meshes"), std::string::npos) << r.output;
     EXPECT_FALSE(std::filesystem::exists(dir / "out" / "clusters.json"));
   }
+}
+
+TEST(MeshSet, ModelIdsThroughTheCarTable) {
+  TempDir dir;
+  std::ofstream(dir / "car_models.csv") << "id,name,category,category_id\n3,aodi-a6,3x,1\n17,baoma-x5,SUV,2\n";
+  const auto models = shape::read_car_models(dir / "car_models.csv");
+  write_tet(dir / "m" / "aodi-a6.obj", 0);
+  write_tet(dir / "m" / "17.obj", 1);
+  shape::MeshSet s = shape::load_mesh_set(dir / "m");
+  shape::assign_model_ids(s, models);
+  EXPECT_EQ(s.names, (std::vector<std::string>{"17", "aodi-a6"}));
+  EXPECT_EQ(s.ids, (std::vector<int>{17, 3}));
+  EXPECT_EQ(s.models, (std::vector<std::string>{"baoma-x5", "aodi-a6"}));
+  write_tet(dir / "m" / "3.obj", 2);  // the same model as aodi-a6.obj
+  s = shape::load_mesh_set(dir / "m");
+  EXPECT_NE(error_of([&] { shape::assign_model_ids(s, models); }).find("model 3 (aodi-a6) is also"), std::string::npos);
+  write_tet(dir / "n" / "unknown-car.obj", 0);
+  s = shape::load_mesh_set(dir / "n");
+  EXPECT_NE(error_of([&] { shape::assign_model_ids(s, models); }).find("unknown-car.obj: 'unknown-car' is neither"),
+            std::string::npos);
 }
 
 TEST(Clustering, JsonRoundTripAndLabels) {

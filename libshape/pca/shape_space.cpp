@@ -40,6 +40,9 @@ std::string mm(double v) {
 }  // namespace
 
 ShapeSpace build_shape_space(const MeshSet& set, const Clustering& clustering, const PcaOptions& options) {
+  if (clustering.vertices > 0 && clustering.vertices != set.vertices())
+    throw Error("clustering: made on meshes of " + std::to_string(clustering.vertices) + " vertices, " +
+                set.files.front().string() + " has " + std::to_string(set.vertices()));
   const Eigen::VectorXi labels = cluster_labels(set, clustering, "clustering");
   ShapeSpace s;
   s.F = set.F;

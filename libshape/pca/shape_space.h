@@ -37,7 +37,8 @@ struct ShapeSpace {
 };
 
 // Fits each cluster's PCA (members matched to `set` by name) and the leave-one-out comparison.
-// Throws shape::Error when the clustering and the set disagree (cluster_labels), or what fit_pca throws.
+// Throws shape::Error when the clustering and the set disagree (vertex count, or members: cluster_labels), or
+// what fit_pca throws.
 ShapeSpace build_shape_space(const MeshSet& set, const Clustering& clustering, const PcaOptions& options = {});
 
 // Writes, atomically, under `dir`:
