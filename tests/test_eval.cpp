@@ -74,7 +74,7 @@ TEST(MeshQuality, FlippedFacesOfADeformedOctahedron) {
   D.row(4) << 0, 0, -2;  // the top vertex pushed through the bottom: its four faces turn over
   EXPECT_EQ(shape::count_flipped_faces(V, D, F), 4);
   D = V;
-  D.col(0) *= -1;  // a mirror image reverses every face
+  D.col(0) *= -1;  // mirrored: a face turns over when its normal has n_x² < n_y² + n_z², here all of them
   EXPECT_EQ(shape::count_flipped_faces(V, D, F), 8);
   D = V;
   D.row(4) << 0, 0, 0;  // collapsed onto the equator: degenerate, not flipped
@@ -177,6 +177,22 @@ TEST(EvaluateConversion, MeshAgainstItselfIsPerfect) {
   EXPECT_LT(e.completeness, 1e-9);
   EXPECT_LT(e.hausdorff95, 1e-9);
   EXPECT_GT(e.cad_outer_samples, 0.99 * quick_options().cad_candidates);  // a convex surface is all outer
+  EXPECT_EQ(e.self_intersections, 0);
+  EXPECT_FALSE(e.flipped_faces);  // only with a template (evaluate_pairs)
+}
+
+TEST(EvaluateConversion, SelfIntersectionsOnlyForManifoldMeshes) {
+  MatrixXd V;
+  MatrixXi F;
+  ellipsoid(V, F, 6);
+  MatrixXi doubled(F.rows() + 1, 3);
+  doubled << F, F.row(0);  // a face repeated with the same winding: not a manifold surface mesh
+  EXPECT_FALSE(shape::evaluate_conversion(V, F, V, doubled, quick_options()).self_intersections);
+  MatrixXd dented = V;
+  Eigen::Index top;
+  dented.col(1).maxCoeff(&top);
+  dented.row(top) << 0, -1.0, 0;
+  EXPECT_GT(shape::evaluate_conversion(V, F, dented, F, quick_options()).self_intersections.value_or(0), 0);
 }
 
 TEST(EvaluateConversion, ShiftedCopyLosesIoU) {
@@ -325,6 +341,35 @@ TEST(EvaluatePairs, FailuresStayPerCarAndSummaryUsesTheRest) {
   EXPECT_EQ(s.failed, 1);
   EXPECT_EQ(s.mean.iou, 1.0);
   EXPECT_THROW(shape::evaluate_pairs(pairs, 0.0, quick_options()), shape::Error);
+}
+
+TEST(EvaluatePairs, FlippedFacesAgainstATemplate) {
+  shape::test::TempDir dir("eval-flips");
+  MatrixXd V;
+  MatrixXi F;
+  shape::make_spherified_cube(6, V, F);
+  shape::write_obj(dir / "template.obj", V, F);
+  MatrixXd mirrored = V;
+  mirrored.col(0) *= -1;  // the faces facing ±y and ±z turn over, the silhouettes are unchanged
+  shape::write_obj(dir / "mirrored.obj", mirrored, F);
+  MatrixXd other;
+  MatrixXi otherF;
+  ellipsoid(other, otherF, 5);
+  shape::write_obj(dir / "other.obj", other, otherF);
+  const std::vector<shape::MeshPair> pairs = {{"a", dir / "template.obj", dir / "mirrored.obj"},
+                                              {"b", dir / "template.obj", dir / "other.obj"}};
+  const auto cars = shape::evaluate_pairs(pairs, 1.0, quick_options(), 1, dir / "template.obj");
+  ASSERT_TRUE(cars[0].result);
+  const int flipped = shape::count_flipped_faces(V, mirrored, F);
+  EXPECT_GT(flipped, 0);
+  EXPECT_EQ(cars[0].result->flipped_faces, flipped);
+  EXPECT_EQ(cars[0].result->iou, 1.0);
+  EXPECT_FALSE(cars[1].result);
+  EXPECT_NE(cars[1].error.find("not the template's"), std::string::npos) << cars[1].error;
+  const shape::EvalSummary s = shape::summarize(cars);
+  EXPECT_EQ(s.flipped_checked, 1);
+  EXPECT_EQ(s.flipped_faces_total, flipped);
+  EXPECT_THROW(shape::evaluate_pairs(pairs, 1.0, quick_options(), 1, dir / "absent.obj"), shape::Error);
 }
 
 // --- CLI --------------------------------------------------------------------------------------------------

@@ -1,10 +1,11 @@
-// shapekit eval --cad DIR --meshes DIR [--scale S] [--pattern GLOB] [--models CSV] [--json FILE]: compares
-// converted meshes with their CAD models (libshape/eval/evaluate_set.h) and prints a per-car table and the
-// set's mean and median.
+// shapekit eval --cad DIR --meshes DIR [--scale S] [--pattern GLOB] [--models CSV] [--template FILE]
+// [--json FILE]: compares converted meshes with their CAD models (libshape/eval/evaluate_set.h) and prints a
+// per-car table and the set's mean and median.
 #include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -16,17 +17,24 @@
 namespace {
 
 struct Options {
-  std::string cad, meshes, pattern = "*.obj", models, json;
+  std::string cad, meshes, pattern = "*.obj", models, template_path, json;
   double scale = 1.0;
   int threads = 0;
   shape::EvalOptions eval;
 };
 
-std::string row(const std::string& name, const shape::ShapeEval& e) {
+std::string count(const std::optional<int>& n) { return n ? std::to_string(*n) : "-"; }
+
+std::string row(const std::string& name, const shape::ShapeEval& e, bool counts) {
   char buf[256];
   std::snprintf(buf, sizeof buf, "%-28s %7.4f %7.4f %8.4f %8.4f %8.4f %8.4f %7.2f", name.c_str(), e.iou, e.iou_min,
                 e.accuracy, e.completeness, e.chamfer, e.hausdorff95, e.seconds);
-  return buf;
+  std::string line = buf;
+  if (counts) {
+    std::snprintf(buf, sizeof buf, " %6s %6s", count(e.self_intersections).c_str(), count(e.flipped_faces).c_str());
+    line += buf;
+  }
+  return line;
 }
 
 void print_list(const char* what, const std::vector<std::string>& items) {
@@ -39,17 +47,24 @@ void print_list(const char* what, const std::vector<std::string>& items) {
 int run(const Options& o) {
   const auto start = std::chrono::steady_clock::now();
   const shape::MeshMatch match = shape::match_meshes(o.cad, o.meshes, o.pattern, o.models);
-  const std::vector<shape::CarEvaluation> cars = shape::evaluate_pairs(match.pairs, o.scale, o.eval, o.threads);
+  const std::vector<shape::CarEvaluation> cars =
+      shape::evaluate_pairs(match.pairs, o.scale, o.eval, o.threads, o.template_path);
   shape::EvalSummary summary = shape::summarize(cars);
   summary.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
-  std::printf("%-28s %7s %7s %8s %8s %8s %8s %7s\n", "car", "IoU", "IoUmin", "acc(m)", "comp(m)", "chamf(m)",
-              "H95(m)", "time(s)");
+  std::printf("%-28s %7s %7s %8s %8s %8s %8s %7s %6s %6s\n", "car", "IoU", "IoUmin", "acc(m)", "comp(m)",
+              "chamf(m)", "H95(m)", "time(s)", "selfX", "flip");
   for (const auto& c : cars)
-    std::cout << (c.result ? row(c.pair.name, *c.result) : c.pair.name + "  FAILED: " + c.error) << "\n";
+    std::cout << (c.result ? row(c.pair.name, *c.result, true) : c.pair.name + "  FAILED: " + c.error) << "\n";
   if (summary.evaluated > 0) {
-    std::cout << row("mean", summary.mean) << "\n" << row("median", summary.median) << "\n";
+    std::cout << row("mean", summary.mean, false) << "\n" << row("median", summary.median, false) << "\n";
   }
+  std::printf("self-intersections (selfX): %ld in all, %d of %d cars with any", summary.self_intersections_total,
+              summary.cars_with_self_intersections, summary.self_intersections_checked);
+  if (summary.flipped_checked > 0)
+    std::printf("; flipped faces (flip): %ld in all, %d of %d cars with any", summary.flipped_faces_total,
+                summary.cars_with_flipped_faces, summary.flipped_checked);
+  std::printf("\n");
   std::printf("%d evaluated, %d failed, %zu CAD models without a mesh, %zu meshes without a CAD model; %.1f s wall\n",
               summary.evaluated, summary.failed, match.missing_meshes.size(), match.missing_cad.size(),
               summary.wall_seconds);
@@ -63,6 +78,7 @@ int run(const Options& o) {
     j["pattern"] = o.pattern;
     j["models"] = o.models;
     j["scale"] = o.scale;
+    j["template"] = o.template_path;
     j["options"] = shape::to_json(o.eval);
     j["cars"] = nlohmann::json::array();
     for (const auto& c : cars) {
@@ -96,6 +112,9 @@ shapekit::Command cmd(
       app.add_option("--pattern", o->pattern, "glob selecting the mesh files (default *.obj)");
       app.add_option("--models", o->models,
                      "car_models.csv: meshes are named {id}.obj and matched to CAD models through the table");
+      app.add_option("--template", o->template_path,
+                     "count each mesh's faces flipped against this template (its faces must be the meshes' faces; "
+                     "`shapekit template --out FILE` writes the default one)");
       app.add_option("--json", o->json, "also write per-car figures and the summary to this JSON file");
       app.add_option("--threads", o->threads, "OpenMP threads over cars (0: all cores)");
       app.add_option("--views", o->eval.views, "IoU viewpoints (default 100)");

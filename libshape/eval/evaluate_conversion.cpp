@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "libshape/core/error.h"
+#include "libshape/eval/mesh_quality.h"
 #include "libshape/eval/outer_surface.h"
 #include "libshape/eval/point_mesh_distance.h"
 #include "libshape/eval/sample_surface.h"
@@ -91,6 +92,11 @@ ShapeEval evaluate_conversion(const Eigen::MatrixXd& cadV, const Eigen::MatrixXi
   r.cad_outer_samples = static_cast<int>(outer.samples.points.rows());
   r.cad_outer_area = outer.area;
   r.cad_area = outer.total_area;
+  try {
+    r.self_intersections = count_self_intersections(V, F);
+  } catch (const Error&) {
+    // Not a manifold surface mesh (a triangle soup given as the converted mesh): the count is undefined.
+  }
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;
 }

@@ -8,6 +8,7 @@
 // not depend on the car's size. With the defaults (2.2 r, 30° half field of view) the CAD's bounding sphere
 // subtends at most 27° from the centre of the image: the car fills most of the frame and stays inside it.
 #include <cstdint>
+#include <optional>
 
 #include <Eigen/Core>
 
@@ -45,6 +46,11 @@ struct ShapeEval {
   int cad_outer_samples = 0;
   double cad_area = 0;        // whole CAD surface (m²)
   double cad_outer_area = 0;  // its visible part (estimate, m²)
+  // Pairs of intersecting faces of the converted mesh (mesh_quality.h); empty when (V, F) is not a manifold
+  // surface mesh, which CGAL's test needs.
+  std::optional<int> self_intersections;
+  // Faces turned over against the template (mesh_quality.h); set by evaluate_pairs when given a template.
+  std::optional<int> flipped_faces;
   double seconds = 0;         // wall time of this evaluation
 };
 

@@ -10,7 +10,9 @@
 #endif
 
 #include "libshape/core/error.h"
+#include "libshape/eval/mesh_quality.h"
 #include "libshape/io/read_mesh.h"
+#include "libshape/template/load_template.h"
 
 namespace shape {
 namespace {
@@ -43,9 +45,12 @@ nlohmann::json figures_json(const ShapeEval& e) {
 }  // namespace
 
 std::vector<CarEvaluation> evaluate_pairs(const std::vector<MeshPair>& pairs, double scale, const EvalOptions& options,
-                                          int threads) {
+                                          int threads, const std::filesystem::path& template_path) {
   if (!(scale > 0) || !std::isfinite(scale)) throw Error("--scale must be positive and finite, got " + std::to_string(scale));
   if (threads < 0) throw Error("--threads must be non-negative, got " + std::to_string(threads));
+  Eigen::MatrixXd templateV;
+  Eigen::MatrixXi templateF;
+  if (!template_path.empty()) load_template(template_path, templateV, templateF);
   int team = 1;
 #ifdef _OPENMP
   team = threads > 0 ? threads : omp_get_max_threads();
@@ -61,7 +66,12 @@ std::vector<CarEvaluation> evaluate_pairs(const std::vector<MeshPair>& pairs, do
       read_mesh(pairs[i].cad, cadV, cadF);
       read_mesh(pairs[i].mesh, V, F);
       V *= scale;
+      const bool check_flips = !template_path.empty();
+      if (check_flips && (V.rows() != templateV.rows() || F.rows() != templateF.rows() || F != templateF))
+        throw Error("'" + pairs[i].mesh.string() + "': its faces are not the template's (" +
+                    template_path.string() + "), so flipped faces cannot be counted");
       cars[i].result = evaluate_conversion(cadV, cadF, V, F, options);
+      if (check_flips) cars[i].result->flipped_faces = count_flipped_faces(templateV, V, F);
     } catch (const std::exception& e) {
       cars[i].error = e.what();
     }
@@ -71,7 +81,20 @@ std::vector<CarEvaluation> evaluate_pairs(const std::vector<MeshPair>& pairs, do
 
 EvalSummary summarize(const std::vector<CarEvaluation>& cars) {
   EvalSummary s;
-  for (const CarEvaluation& c : cars) (c.result ? s.evaluated : s.failed)++;
+  for (const CarEvaluation& c : cars) {
+    (c.result ? s.evaluated : s.failed)++;
+    if (!c.result) continue;
+    if (const auto n = c.result->self_intersections) {
+      ++s.self_intersections_checked;
+      s.self_intersections_total += *n;
+      s.cars_with_self_intersections += *n > 0;
+    }
+    if (const auto n = c.result->flipped_faces) {
+      ++s.flipped_checked;
+      s.flipped_faces_total += *n;
+      s.cars_with_flipped_faces += *n > 0;
+    }
+  }
   if (s.evaluated == 0) return s;
   for (const auto& [name, member] : kFigures) {
     std::vector<double> v;
@@ -89,6 +112,8 @@ nlohmann::json to_json(const ShapeEval& e) {
   nlohmann::json j = figures_json(e);
   j["mesh_samples"] = e.mesh_samples;
   j["cad_outer_samples"] = e.cad_outer_samples;
+  j["self_intersections"] = e.self_intersections ? nlohmann::json(*e.self_intersections) : nlohmann::json(nullptr);
+  j["flipped_faces"] = e.flipped_faces ? nlohmann::json(*e.flipped_faces) : nlohmann::json(nullptr);
   return j;
 }
 
@@ -96,6 +121,12 @@ nlohmann::json to_json(const EvalSummary& s) {
   return {{"evaluated", s.evaluated},
           {"failed", s.failed},
           {"wall_seconds", s.wall_seconds},
+          {"self_intersections", {{"checked", s.self_intersections_checked},
+                                  {"total", s.self_intersections_total},
+                                  {"cars_with_any", s.cars_with_self_intersections}}},
+          {"flipped_faces", {{"checked", s.flipped_checked},
+                             {"total", s.flipped_faces_total},
+                             {"cars_with_any", s.cars_with_flipped_faces}}},
           {"mean", figures_json(s.mean)},
           {"median", figures_json(s.median)}};
 }

@@ -1,6 +1,7 @@
 #pragma once
 // Evaluation of a whole set of converted meshes against their CAD models (`shapekit eval`), cars in
 // parallel: per-car figures, failures kept per car, and the set's mean and median.
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
@@ -21,16 +22,22 @@ struct CarEvaluation {
 struct EvalSummary {
   int evaluated = 0, failed = 0;
   ShapeEval mean, median;  // the real-valued figures, field by field over the evaluated cars; counts stay 0
+  // Over the cars where each count was made: how many, the total, and how many have any.
+  int self_intersections_checked = 0, cars_with_self_intersections = 0;
+  long self_intersections_total = 0;
+  int flipped_checked = 0, cars_with_flipped_faces = 0;
+  long flipped_faces_total = 0;
   double wall_seconds = 0;
 };
 
 // Reads each pair's CAD and mesh, multiplies the mesh's coordinates by `scale` (GSNet's release: 1/0.35)
 // and evaluates it (evaluate_conversion), cars spread over `threads` OpenMP threads (0: OpenMP's default).
-// A car whose files cannot be read or evaluated is reported in its entry, the others go on. Results are in
-// the order of `pairs` and do not depend on the thread count.
-// Throws shape::Error when scale is not positive and finite or threads < 0.
+// With a template file (load_template), also counts each mesh's faces flipped against it; a mesh whose
+// faces differ from the template's then fails. A car whose files cannot be read or evaluated is reported in
+// its entry, the others go on. Results are in the order of `pairs` and do not depend on the thread count.
+// Throws shape::Error when scale is not positive and finite, threads < 0, or the template cannot be loaded.
 std::vector<CarEvaluation> evaluate_pairs(const std::vector<MeshPair>& pairs, double scale, const EvalOptions& options,
-                                          int threads = 0);
+                                          int threads = 0, const std::filesystem::path& template_path = {});
 
 // Mean and median of every figure over the cars that were evaluated; wall_seconds is left to the caller.
 EvalSummary summarize(const std::vector<CarEvaluation>& cars);
