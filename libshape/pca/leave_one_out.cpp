@@ -11,11 +11,9 @@
 namespace shape {
 namespace {
 
-Eigen::MatrixXd rows_except(const Eigen::MatrixXd& X, const std::vector<int>& rows, int skip) {
-  Eigen::MatrixXd out(static_cast<Eigen::Index>(rows.size()) - (skip >= 0 ? 1 : 0), X.cols());
-  Eigen::Index r = 0;
-  for (int i : rows)
-    if (i != skip) out.row(r++) = X.row(i);
+Eigen::MatrixXd select_rows(const Eigen::MatrixXd& X, const std::vector<int>& rows) {
+  Eigen::MatrixXd out(static_cast<Eigen::Index>(rows.size()), X.cols());
+  for (std::size_t r = 0; r < rows.size(); ++r) out.row(static_cast<Eigen::Index>(r)) = X.row(rows[r]);
   return out;
 }
 
@@ -30,8 +28,9 @@ class GramFolds {
  public:
   explicit GramFolds(const Eigen::MatrixXd& X) : Y_(X.rowwise() - X.colwise().mean()), K_(Y_ * Y_.transpose()) {}
 
-  // Error (mm) of row `held` projected on the PCA of `rows` without `held`; *components gets the count kept.
-  double error_mm(const std::vector<int>& rows, int held, const PcaOptions& options, int* components) const {
+  // Error (mm) of row `held` projected on the PCA of `rows` without `held`; *components (where given) gets
+  // the number of components kept.
+  double error_mm(const std::vector<int>& rows, int held, const PcaOptions& options, int* components = nullptr) const {
     std::vector<int> s;
     for (int r : rows)
       if (r != held) s.push_back(r);
@@ -50,7 +49,7 @@ class GramFolds {
     const Eigen::VectorXd lambda = eig.eigenvalues().reverse().cwiseMax(0.0);
     const Eigen::MatrixXd U = eig.eigenvectors().rowwise().reverse();
     const int r = select_components(lambda / static_cast<double>(std::max<Eigen::Index>(m - 1, 1)), m, options);
-    *components = r;
+    if (components) *components = r;
     // Centred cross products of the fold's rows with the held-out row, then the weights w (m) such that the
     // projection is mean + sum_a w_a (y_a - mean).
     Eigen::VectorXd k = t - row_mean;
@@ -94,7 +93,7 @@ LooComparison leave_one_out_comparison(const Eigen::MatrixXd& X, const Eigen::Ve
   out.divide_conquer_fit.resize(n);
   for (const auto& rows : members) {
     if (rows.empty()) continue;
-    const PcaModel m = fit_pca(rows_except(X, rows, -1), options);
+    const PcaModel m = fit_pca(select_rows(X, rows), options);
     out.single_components += m.size();
     for (int i : rows) out.divide_conquer_fit[i] = projection_error_mm(m, X.row(i));
   }
@@ -119,8 +118,7 @@ LooComparison leave_one_out_comparison(const Eigen::MatrixXd& X, const Eigen::Ve
     for (int j = 0; j < n; ++j)
       if (j != i) best = std::min(best, mean_vertex_error_mm(X.row(i), X.row(j)));
     out.retrieval[i] = best;
-    int unused;
-    out.single_pca[i] = folds.error_mm(everyone, i, single, &unused);
+    out.single_pca[i] = folds.error_mm(everyone, i, single);
     const auto& rows = members[labels[i]];
     if (rows.size() < 2) {
       out.divide_conquer[i] = std::numeric_limits<double>::quiet_NaN();

@@ -93,6 +93,7 @@ void write_shape_bundle(const std::filesystem::path& dir, const ShapeSpace& spac
       e["coefficients"] = to_vector(c.coefficients.row(static_cast<Eigen::Index>(j)).transpose() * output_scale);
       e["residual_mm"] = c.residual_mm[static_cast<Eigen::Index>(j)];
       e["loo_error_mm"] = number_or_null(space.loo.divide_conquer[c.rows[j]]);
+      e["loo_components"] = space.loo.divide_components[c.rows[j]];
       members.push_back(e);
     }
     const double s2 = output_scale * output_scale;
