@@ -142,7 +142,7 @@ class GsnetBundle : public ::testing::Test {
   }
   void SetUp() override {
     SHAPEKIT_REQUIRE_SHARED();
-    ASSERT_NE(set_, nullptr);
+    if (!set_) GTEST_SKIP() << "GSNet's release not found under " << shape::test::gsnet_dir();
   }
   static nlohmann::json basis(const std::string& which) {
     std::ifstream in(dir_->path() / which / "basis.json");

@@ -45,7 +45,8 @@ ShapeSpace build_shape_space(const MeshSet& set, const Clustering& clustering, c
 //   merge_mean_car_shape/merge_mean_car_model_{k}.obj   the mean, faces F
 //   pca_components/new_merge_{k}_components.npy          float64 (n_k, V, 3), orthonormal rows
 //   basis.json                                            per cluster: members (id, name, coefficients,
-//       residual_mm, loo_error_mm, loo_components), n_components, explained variance and ratio; the LOO comparison; scale.
+//       residual_mm, loo_error_mm, loo_components), n_components, explained variance and ratio;
+//       the LOO comparison; scale.
 // Coordinates are multiplied by output_scale (1: metres, CAD frame; 0.35: GSNet's scale). Components stay
 // unit vectors, so coefficients and variances carry the scale. Throws shape::Error when a file cannot be
 // written or output_scale <= 0.
