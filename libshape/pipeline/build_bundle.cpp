@@ -138,7 +138,8 @@ DeformOptions deform_preset(const std::string& text) {
       throw Error("schedule '" + text + "': expected quick, default, reference or RES:SIGMA:ITERS[,...]");
     o.stages.push_back(s);
   }
-  if (o.stages.empty()) throw Error("schedule '" + text + "': no stage");
+  if (o.stages.empty() || text.back() == ',')
+    throw Error("schedule '" + text + "': expected quick, default, reference or RES:SIGMA:ITERS[,...]");
   return o;
 }
 

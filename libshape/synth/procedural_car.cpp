@@ -73,13 +73,29 @@ struct Design {
     const double x = q.A * spow(std::cos(a), 2 / exponent) * narrowing(h);
     return {x, h, z_of(s)};
   }
+  // The body mesh's own (faceted) surface at (s, a): the grid of `stations` × `around` samples of point()
+  // that add_body triangulates, interpolated on the same two triangles per quad, so that keypoints lie on
+  // the mesh exactly rather than on the smooth surface it approximates.
+  int stations = 2, around = 4;
+  Eigen::Vector3d faceted(double s, double a) const {
+    const double fi = clamp01(s) * (stations - 1);
+    const int i = std::min(static_cast<int>(fi), stations - 2);
+    const double u = fi - i;
+    double fj = (a + kPi / 2) / (2 * kPi) * around;
+    fj -= around * std::floor(fj / around);
+    const int j = std::min(static_cast<int>(fj), around - 1), jn = (j + 1) % around;
+    const double v = fj - j;
+    auto grid = [&](int ii, int jj) { return point(static_cast<double>(ii) / (stations - 1), -kPi / 2 + 2 * kPi * jj / around); };
+    const Eigen::Vector3d A = grid(i, j), B = grid(i, jn), C = grid(i + 1, jn), D = grid(i + 1, j);
+    return u <= v ? Eigen::Vector3d(A + v * (B - A) + u * (C - B)) : Eigen::Vector3d(A + u * (D - A) + v * (C - D));
+  }
   // Right-side surface at station s, at fraction f of the section's height.
   Eigen::Vector3d side(double s, double f) const {
     const double t = std::clamp(2 * f - 1, -1.0, 1.0);
-    return point(s, std::asin(spow(t, exponent / 2)));
+    return faceted(s, std::asin(spow(t, exponent / 2)));
   }
   // Upper surface at station s, at fraction q of the half width (0 = centre line).
-  Eigen::Vector3d top(double s, double q) const { return point(s, std::acos(std::pow(q, exponent / 2))); }
+  Eigen::Vector3d top(double s, double q) const { return faceted(s, std::acos(std::pow(q, exponent / 2))); }
   // End cap (s = 0 or 1) at fraction q of the half width and fraction f of the height.
   Eigen::Vector3d end(double s, double q, double f) const {
     Eigen::Vector3d p = side(s, f);
@@ -190,7 +206,8 @@ struct Soup {
   }
 };
 
-void add_body(const Design& d, int ns, int na, Soup& soup) {
+void add_body(const Design& d, Soup& soup) {
+  const int ns = d.stations, na = d.around;
   // Upper panels (the greenhouse and roof) get their own copies of the vertices along the seam, as the
   // separately modelled panels of a CAD export do.
   const double a_seam = 0.22 * kPi;
@@ -346,10 +363,12 @@ const std::vector<std::string>& keypoint_names() {
 }
 
 ProceduralCar make_procedural_car(CarBody body, const std::string& name, std::mt19937_64& rng) {
-  const Design d = draw_design(body, rng);
-  const int ns = uniform_int(rng, 36, 64), na = 2 * uniform_int(rng, 14, 24), nw = uniform_int(rng, 14, 28);
+  Design d = draw_design(body, rng);
+  d.stations = uniform_int(rng, 36, 64);
+  d.around = 2 * uniform_int(rng, 14, 24);
+  const int nw = uniform_int(rng, 14, 28);
   Soup soup;
-  add_body(d, ns, na, soup);
+  add_body(d, soup);
   add_wheels(d, nw, rng, soup);
   add_mirrors(d, soup);
   add_interior(d, body, soup);
