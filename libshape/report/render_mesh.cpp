@@ -17,18 +17,33 @@ Eigen::MatrixXd ReportView::to_world(const Eigen::MatrixXd& V) const {
   Eigen::MatrixXd W = V.rowwise() - box_center.transpose();
   W.col(0) *= -1;  // rotation by π about z: x and y change sign, the car stands on its wheels
   W.col(1) *= -1;
-  return W;
+  return W.rowwise() - shift.transpose();
 }
 
-ReportView report_view(const Eigen::MatrixXd& V, double elevation_deg, double azimuth_deg) {
+ReportView report_view(const Eigen::MatrixXd& V, double elevation_deg, double azimuth_deg, int width, int height) {
   if (V.rows() == 0) throw Error("report view: empty mesh");
+  if (width < 1 || height < 1) throw Error("report view: empty picture");
   ReportView view;
   const Eigen::Vector3d lo = V.colwise().minCoeff(), hi = V.colwise().maxCoeff();
   view.box_center = 0.5 * (lo + hi);
   view.box_radius = std::max(1e-9, 0.5 * (hi - lo).norm());
   const double half_fov = 20.0;
-  const double distance = 1.08 * view.box_radius / std::sin(half_fov * M_PI / 180.0);
+  double distance = 1.05 * view.box_radius / std::sin(half_fov * M_PI / 180.0);
   view.camera = look_at_camera(distance, elevation_deg, azimuth_deg, half_fov);
+  // Perspective makes the fill nearly inversely proportional to the distance, and the image offset nearly
+  // proportional to a sideways shift: a few corrections suffice.
+  for (int pass = 0; pass < 3; ++pass) {
+    const Eigen::MatrixXd P = project_to_pixels(view.to_world(V), view.camera, width, height);
+    const double x0 = P.col(0).minCoeff(), x1 = P.col(0).maxCoeff(), y0 = P.col(1).minCoeff(), y1 = P.col(1).maxCoeff();
+    const double fill = std::max((x1 - x0) / width, (y1 - y0) / height);
+    if (!(fill > 0) || !std::isfinite(fill)) break;
+    const double depth = view.camera.R.row(2).dot(-view.camera.eye);  // of the origin, the picture's centre
+    const double dx = ((x0 + x1) / width - 1) * depth * view.camera.tan_half_fov;
+    const double dy = -((y0 + y1) / height - 1) * depth * view.camera.tan_half_fov;
+    view.shift += view.camera.R.transpose() * Eigen::Vector3d(dx, dy, 0);
+    distance = std::max(1.2 * view.box_radius, distance * fill / 0.9);
+    view.camera = look_at_camera(distance, elevation_deg, azimuth_deg, half_fov);
+  }
   return view;
 }
 

@@ -15,10 +15,11 @@
 namespace shape {
 
 // A viewpoint for report pictures: the CAD frame rotated by π about z (upright, still right-handed),
-// translated so `box_center` is at the origin, seen from elevation/azimuth (degrees, camera.h's convention)
-// at a distance that fits a sphere of `box_radius`.
+// translated so `box_center` is at the origin (then by −shift), seen from elevation/azimuth (degrees,
+// camera.h's convention).
 struct ReportView {
   Eigen::Vector3d box_center = Eigen::Vector3d::Zero();
+  Eigen::Vector3d shift = Eigen::Vector3d::Zero();  // world-frame offset that centres the picture
   double box_radius = 1;
   Camera camera;
 
@@ -26,9 +27,11 @@ struct ReportView {
   Eigen::MatrixXd to_world(const Eigen::MatrixXd& V) const;
 };
 
-// The view of the box of V (n×3, CAD frame) from (elevation_deg, azimuth_deg). Throws shape::Error when V is
-// empty.
-ReportView report_view(const Eigen::MatrixXd& V, double elevation_deg, double azimuth_deg);
+// The view of V (n×3, CAD frame) from (elevation_deg, azimuth_deg) for a width×height picture, the camera
+// moved in or out and V shifted until V's projection is centred and fills about 90% of the picture's width
+// or height. Throws shape::Error
+// when V is empty or a side is < 1.
+ReportView report_view(const Eigen::MatrixXd& V, double elevation_deg, double azimuth_deg, int width, int height);
 
 // Lambert shading from face normals (both sides lit: CAD windings are inconsistent), light at the camera,
 // on a plain background. Also returns the face buffer when `buffer` is given (for depth tests of overlays).

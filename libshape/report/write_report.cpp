@@ -59,7 +59,7 @@ std::string figure(const std::string& img, const std::string& caption) {
 // coloured by vote margin, numbered.
 Image landmark_picture(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const std::vector<int>& ids,
                        const std::vector<double>& margin01, double azimuth, int w, int h) {
-  const ReportView view = report_view(V, 15, azimuth);
+  const ReportView view = report_view(V, 15, azimuth, w, h);
   FaceBuffer fb;
   Image img = render_shaded(V, F, view, w, h, kMean, &fb);
   const Eigen::MatrixXd P = project_to_pixels(view.to_world(V), view.camera, w, h);
@@ -175,7 +175,7 @@ ReportSummary write_report(const fs::path& bundle, const fs::path& out, const Re
     const Eigen::MatrixXd mean = basis.blend(probs, zero);
     const std::string ks = std::to_string(k);
     html << "<h2>Cluster " << k << " (" << c.at("size").get<int>() << " cars)</h2>\n";
-    pictures.emplace_back("cluster" + ks + "_mean.png", render_shaded(mean, basis.faces(), report_view(mean, 20, 140), 2 * tw, 2 * th, kMean));
+    pictures.emplace_back("cluster" + ks + "_mean.png", render_shaded(mean, basis.faces(), report_view(mean, 20, 140, 2 * tw, 2 * th), 2 * tw, 2 * th, kMean));
     html << figure(img_tag("cluster" + ks + "_mean.png", "mean shape of cluster " + ks, 2 * tw, 2 * th), "mean shape") << "\n";
 
     const int modes = std::min(opt.modes, basis.components(k));
@@ -189,7 +189,7 @@ ReportSummary write_report(const fs::path& bundle, const fs::path& out, const Re
         const Eigen::MatrixXd Vm = basis.blend(probs, coeffs);
         const std::string file = "cluster" + ks + "_mode" + std::to_string(mode) + "_" + std::to_string(sgn + 2) + ".png";
         // One framing per mode (the mean's) so that the sweep's change in size shows.
-        pictures.emplace_back(file, render_shaded(Vm, basis.faces(), report_view(mean, 5, 90), tw, th, kMean));
+        pictures.emplace_back(file, render_shaded(Vm, basis.faces(), report_view(mean, 5, 90, tw, th), tw, th, kMean));
         const std::string label = sgn == 0 ? "mean" : (sgn < 0 ? "&minus;2&sigma;" : "+2&sigma;");
         html << figure(img_tag(file, "cluster " + ks + " mode " + std::to_string(mode), tw, th),
                        "mode " + std::to_string(mode + 1) + ": " + label);
@@ -211,7 +211,7 @@ ReportSummary write_report(const fs::path& bundle, const fs::path& out, const Re
       Eigen::MatrixXi F;
       read_mesh(bundle / car.at("mesh").get<std::string>(), V, F);
       const std::string file = "car_" + name + "_shaded.png";
-      pictures.emplace_back(file, render_shaded(V, F, report_view(V, 20, 140), tw, th, kBody));
+      pictures.emplace_back(file, render_shaded(V, F, report_view(V, 20, 140, tw, th), tw, th, kBody));
       html << figure(img_tag(file, name, tw, th),
                      esc(name) + " (IoU " + fmt(at_or_null(at_or_null(car, "evaluation"), "iou")) + ")");
     }
@@ -280,12 +280,12 @@ ReportSummary write_report(const fs::path& bundle, const fs::path& out, const Re
     read_mesh(bundle / car.at("mesh").get<std::string>(), V, F);
     html << "<div><b>" << esc(name) << "</b><br>";
     const std::string cad_file = "car_" + name + "_cad.png";
-    pictures.emplace_back(cad_file, render_shaded(cV, cF, report_view(cV, 20, 140), S * 8 / 5, S, kCad));
+    pictures.emplace_back(cad_file, render_shaded(cV, cF, report_view(cV, 20, 140, S * 8 / 5, S), S * 8 / 5, S, kCad));
     html << figure(img_tag(cad_file, name + " CAD", S * 8 / 5, S), "CAD model");
     for (int v = 0; v < 3; ++v) {
       double iou = 0;
       const std::string file = "car_" + name + "_sil" + std::to_string(v) + ".png";
-      pictures.emplace_back(file, render_silhouette_overlay(cV, cF, V, F, report_view(cV, views[v][0], views[v][1]), S, iou));
+      pictures.emplace_back(file, render_silhouette_overlay(cV, cF, V, F, report_view(cV, views[v][0], views[v][1], S, S), S, iou));
       char cap[96];
       std::snprintf(cap, sizeof cap, "%s: IoU %.3f", view_names[v], iou);
       html << figure(img_tag(file, name + " " + view_names[v], S, S), cap);
