@@ -197,7 +197,8 @@ ReportSummary write_report(const fs::path& bundle, const fs::path& out, const Re
       html << "</div>\n";
     }
 
-    html << "<h3>Landmarks on the mean shape (number = keypoint, colour = vote margin: red low, green high)</h3>\n";
+    html << "<h3>Landmarks on the mean shape (number = keypoint; colour = vote margin, red 0 to green "
+         << static_cast<long long>(max_margin) << " votes)</h3>\n";
     for (int side = 0; side < 2; ++side) {
       const std::string file = "cluster" + ks + "_landmarks_" + (side ? "left" : "right") + ".png";
       pictures.emplace_back(file, landmark_picture(mean, basis.faces(), landmark_ids, margin01, side ? 135 : -135, 2 * tw, 2 * th));
