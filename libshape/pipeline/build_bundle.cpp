@@ -267,8 +267,8 @@ BuildSummary build_bundle(const BuildOptions& opt, ProgressLog& log) {
     for (size_t i = 0; i < cars.size(); ++i) {
       const Car& car = cars[i];
       const fs::path mesh = mesh_of(car);
-      if (!fs::is_regular_file(mesh)) {
-        log.item(car.model.name, static_cast<int>(i), true, 0, {});
+      if (!fs::is_regular_file(mesh)) {  // only GSNet's release can lack a car
+        log.note(car.model.name + ": no mesh '" + mesh.string() + "', not evaluated");
         continue;
       }
       const std::string key = step_key({{"step", step}, {"version", version}, {"cad", car.cad_sha},
