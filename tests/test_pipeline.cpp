@@ -237,7 +237,7 @@ TEST(Build, KillNineDuringConversionThenResume) {
   const auto t0 = std::chrono::steady_clock::now();
   while (finished() < 2 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(300))
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // into the next car's optimisation
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // into the next car's optimisation
   ASSERT_EQ(kill(pid, SIGKILL), 0);
   int status = 0;
   waitpid(pid, &status, 0);
