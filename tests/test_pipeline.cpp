@@ -295,7 +295,7 @@ TEST(Build, ShardsThenGather) {
   EXPECT_TRUE(m["complete"]);
   EXPECT_EQ(m["run"]["imported"], 6);
   // Conversion is deterministic, so a car converted in a shard is the car a single run converts.
-  EXPECT_EQ(slurp(out / "converted" / "synth-sedan-03.obj"), slurp(set.dir / "shard1" / "converted" / "synth-sedan-03.obj"));
+  EXPECT_EQ(slurp(out / "converted" / "synth-pickup-03.obj"), slurp(set.dir / "shard1" / "converted" / "synth-pickup-03.obj"));
 }
 
 TEST(Build, BadInput) {
@@ -310,8 +310,8 @@ TEST(Build, BadInput) {
   r = shape::test::run_cli(set.args(out, 20, 2, "fast"));
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("schedule 'fast'"), std::string::npos) << r.output;
-  fs::remove(set.dir / "input" / "car_models_json" / "synth-suv-05.json");
+  fs::remove(set.dir / "input" / "car_models_json" / "synth-hatchback-05.json");
   r = shape::test::run_cli(set.args(out));
   EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.output.find("no CAD file for model 5 'synth-suv-05'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("no CAD file for model 5 'synth-hatchback-05'"), std::string::npos) << r.output;
 }

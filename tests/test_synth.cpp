@@ -31,7 +31,7 @@ std::string slurp(const fs::path& p) {
 TEST(Synth, CarsAreCadLikeSoupsInApolloFrame) {
   std::mt19937_64 rng(7);
   std::set<long> vertex_counts;
-  for (auto body : {shape::CarBody::Sedan, shape::CarBody::Hatchback, shape::CarBody::SUV}) {
+  for (auto body : {shape::CarBody::Sedan, shape::CarBody::Hatchback, shape::CarBody::SUV, shape::CarBody::Pickup}) {
     const shape::ProceduralCar car = shape::make_procedural_car(body, "c", rng);
     const shape::MeshInfo info = shape::mesh_info(car.V, car.F);
     vertex_counts.insert(info.vertices);
@@ -44,7 +44,7 @@ TEST(Synth, CarsAreCadLikeSoupsInApolloFrame) {
     EXPECT_NEAR((info.bbox_min + info.bbox_max).norm(), 0, 1e-9);
     const Eigen::Vector3d size = info.bbox_max - info.bbox_min;
     EXPECT_GT(size.z(), 3.4);
-    EXPECT_LT(size.z(), 5.6);
+    EXPECT_LT(size.z(), 5.7);
     EXPECT_GT(size.x(), 1.5);
     EXPECT_LT(size.x(), 2.2);
     EXPECT_GT(size.y(), 1.2);
@@ -63,7 +63,7 @@ TEST(Synth, CarsAreCadLikeSoupsInApolloFrame) {
     EXPECT_LT(d.head(33).maxCoeff(), 1e-6);
     EXPECT_LT(d.maxCoeff(), 0.01);
   }
-  EXPECT_EQ(vertex_counts.size(), 3u);  // differing topology
+  EXPECT_EQ(vertex_counts.size(), 4u);  // differing topology
   EXPECT_EQ(shape::keypoint_names().size(), 66u);
 }
 
@@ -82,6 +82,7 @@ TEST(Synth, DatasetReadsAsApolloCar3DAndKeypointsReproject) {
   ASSERT_EQ(models.size(), 4u);
   EXPECT_EQ(models[1].category, "2x");
   EXPECT_EQ(models[2].category, "SUV");
+  EXPECT_EQ(models[3].name, "synth-pickup-03");
   const shape::Intrinsics K = shape::read_camera_intrinsics(dir / "camera_intrinsic.json");
   const shape::KeypointAnnotations ann = shape::read_keypoint_annotations(dir / "keypoints_vote.json", models, K);
   EXPECT_EQ(ann.issues.total(), 0);
@@ -91,10 +92,7 @@ TEST(Synth, DatasetReadsAsApolloCar3DAndKeypointsReproject) {
   std::mt19937_64 rng(o.seed);
   std::vector<shape::ProceduralCar> cars;
   for (const auto& m : models) {
-    cars.push_back(shape::make_procedural_car(m.category == "3x"  ? shape::CarBody::Sedan
-                                              : m.category == "2x" ? shape::CarBody::Hatchback
-                                                                   : shape::CarBody::SUV,
-                                              m.name, rng));
+    cars.push_back(shape::make_procedural_car(shape::synth_body(m.id), m.name, rng));
     Eigen::MatrixXd V;
     Eigen::MatrixXi F;
     shape::read_mesh(dir / "car_models_json" / (m.name + ".json"), V, F);

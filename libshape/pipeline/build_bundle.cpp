@@ -20,6 +20,7 @@
 #include "libshape/pca/shape_space.h"
 #include "libshape/pipeline/sha256.h"
 #include "libshape/pipeline/step_cache.h"
+#include "libshape/runtime/shape_basis.h"
 #include "libshape/template/load_template.h"
 
 namespace shape {
@@ -460,6 +461,16 @@ BuildSummary build_bundle(const BuildOptions& opt, ProgressLog& log) {
   log.note(std::string(cached ? "landmarks done before, skipped" : "landmarks voted") + ": in-sample median " +
            std::to_string(lm_rec["in_sample"].value("median_px", 0.0)) + " px");
   log.end_step(timings["landmarks_s"]);
+
+  // The bundle is for the runtime: say whether it loads there (a one-car cluster has no basis, which the
+  // runtime refuses) rather than let a training job find out.
+  try {
+    const ShapeBasis basis = ShapeBasis::load(opt.out);
+    manifest["runtime"] = {{"loadable", true}, {"clusters", basis.num_clusters()}, {"components", basis.num_components()}};
+  } catch (const Error& e) {
+    manifest["runtime"] = {{"loadable", false}, {"reason", e.what()}};
+    log.note(std::string("warning: the runtime cannot load this bundle: ") + e.what());
+  }
   return finish(true);
 }
 

@@ -10,7 +10,8 @@
 //   landmarks   the 66-keypoint vote (landmarks/landmark_job.h) → kpts_mapping/, landmarks.json
 //   manifest    manifest.json: inputs with content hashes, every parameter, tool version, template hash,
 //               per-car metrics (IoU, surface distances, cluster, LOO error), per-cluster figures, landmark
-//               figures (errors, per-keypoint vote margins), timings, and the hash of every bundle file
+//               figures (errors, per-keypoint vote margins), timings, the hash of every bundle file, and
+//               whether runtime/shape_basis.h loads the bundle (with the reason when it does not)
 //
 // Every step, and every car of the per-car steps, is cached under a key hashed from its inputs' content and
 // its parameters (pipeline/step_cache.h): a rerun skips finished work, a run killed at any point resumes

@@ -12,7 +12,7 @@
 #include "libshape/io/atomic_write.h"
 #include "libshape/io/read_mesh.h"
 #include "libshape/report/render_mesh.h"
-#include "libshape/runtime/shape_basis.h"
+#include "libshape/io/npy.h"
 
 namespace shape {
 
@@ -82,6 +82,32 @@ Image landmark_picture(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const
   return img;
 }
 
+// A cluster's mean shape and its PCA modes as V×3 displacements per unit coefficient, read from the bundle's
+// files (GSNet's layout, runtime/shape_basis.h); a cluster of one car has no mode.
+struct ClusterShapes {
+  Eigen::MatrixXd mean;
+  Eigen::MatrixXi F;
+  std::vector<Eigen::MatrixXd> modes;
+};
+
+ClusterShapes read_cluster_shapes(const fs::path& bundle, int k) {
+  ClusterShapes s;
+  const std::string ks = std::to_string(k);
+  read_mesh(bundle / "merge_mean_car_shape" / ("merge_mean_car_model_" + ks + ".obj"), s.mean, s.F);
+  const fs::path file = bundle / "pca_components" / ("new_merge_" + ks + "_components.npy");
+  const NpyArray B = read_npy(file);
+  const auto n = static_cast<std::size_t>(s.mean.rows());
+  if (B.shape.size() != 3 || B.shape[1] != n || B.shape[2] != 3 || B.dtype == NpyArray::DType::Unicode)
+    throw Error("'" + file.string() + "': expected a numeric (components, " + std::to_string(n) + ", 3) array");
+  for (std::size_t m = 0; m < B.shape[0]; ++m) {
+    Eigen::MatrixXd D(s.mean.rows(), 3);
+    for (std::size_t i = 0; i < n; ++i)
+      for (int a = 0; a < 3; ++a) D(i, a) = B.values[(m * n + i) * 3 + a];
+    s.modes.push_back(std::move(D));
+  }
+  return s;
+}
+
 nlohmann::json read_manifest(const fs::path& bundle) {
   const fs::path path = bundle / "manifest.json";
   std::ifstream in(path);
@@ -111,7 +137,6 @@ std::string error_row(const std::string& what, const nlohmann::json& e) {
 
 ReportSummary write_report(const fs::path& bundle, const fs::path& out, const ReportOptions& opt) {
   const nlohmann::json m = read_manifest(bundle);
-  const ShapeBasis basis = ShapeBasis::load(bundle);
   const fs::path img_dir = out / "img";
   ReportSummary summary;
   const int tw = opt.thumb_width, th = opt.thumb_width * 5 / 8;
@@ -167,29 +192,25 @@ ReportSummary write_report(const fs::path& bundle, const fs::path& out, const Re
 
   // Per cluster: mean, sweeps, landmarks, gallery.
   std::vector<std::pair<std::string, Image>> pictures;
-  for (int k = 0; k < basis.num_clusters(); ++k) {
+  for (int k = 0; k < static_cast<int>(clusters.size()); ++k) {
     const nlohmann::json& c = clusters.at(k);
-    Eigen::VectorXd probs = Eigen::VectorXd::Zero(basis.num_clusters());
-    probs[k] = 1;
-    const Eigen::VectorXd zero = Eigen::VectorXd::Zero(basis.num_components());
-    const Eigen::MatrixXd mean = basis.blend(probs, zero);
+    const ClusterShapes shapes = read_cluster_shapes(bundle, k);
+    const Eigen::MatrixXd& mean = shapes.mean;
     const std::string ks = std::to_string(k);
     html << "<h2>Cluster " << k << " (" << c.at("size").get<int>() << " cars)</h2>\n";
-    pictures.emplace_back("cluster" + ks + "_mean.png", render_shaded(mean, basis.faces(), report_view(mean, 20, 140, 2 * tw, 2 * th), 2 * tw, 2 * th, kMean));
+    pictures.emplace_back("cluster" + ks + "_mean.png", render_shaded(mean, shapes.F, report_view(mean, 20, 140, 2 * tw, 2 * th), 2 * tw, 2 * th, kMean));
     html << figure(img_tag("cluster" + ks + "_mean.png", "mean shape of cluster " + ks, 2 * tw, 2 * th), "mean shape") << "\n";
 
-    const int modes = std::min(opt.modes, basis.components(k));
+    const int modes = std::min<int>(opt.modes, static_cast<int>(shapes.modes.size()));
     if (modes > 0) html << "<h3>Modes: mean &minus;2&sigma;, mean, +2&sigma;</h3>\n";
     for (int mode = 0; mode < modes; ++mode) {
       const double sigma = std::sqrt(std::max(0.0, c.at("variance").at(mode).get<double>()));
       html << "<div>";
       for (int sgn : {-2, 0, 2}) {
-        Eigen::VectorXd coeffs = zero;
-        coeffs[basis.component_offset(k) + mode] = sgn * sigma;
-        const Eigen::MatrixXd Vm = basis.blend(probs, coeffs);
+        const Eigen::MatrixXd Vm = mean + sgn * sigma * shapes.modes[mode];
         const std::string file = "cluster" + ks + "_mode" + std::to_string(mode) + "_" + std::to_string(sgn + 2) + ".png";
         // One framing per mode (the mean's) so that the sweep's change in size shows.
-        pictures.emplace_back(file, render_shaded(Vm, basis.faces(), report_view(mean, 5, 90, tw, th), tw, th, kMean));
+        pictures.emplace_back(file, render_shaded(Vm, shapes.F, report_view(mean, 5, 90, tw, th), tw, th, kMean));
         const std::string label = sgn == 0 ? "mean" : (sgn < 0 ? "&minus;2&sigma;" : "+2&sigma;");
         html << figure(img_tag(file, "cluster " + ks + " mode " + std::to_string(mode), tw, th),
                        "mode " + std::to_string(mode + 1) + ": " + label);
@@ -201,7 +222,7 @@ ReportSummary write_report(const fs::path& bundle, const fs::path& out, const Re
          << static_cast<long long>(max_margin) << " votes)</h3>\n";
     for (int side = 0; side < 2; ++side) {
       const std::string file = "cluster" + ks + "_landmarks_" + (side ? "left" : "right") + ".png";
-      pictures.emplace_back(file, landmark_picture(mean, basis.faces(), landmark_ids, margin01, side ? 135 : -135, 2 * tw, 2 * th));
+      pictures.emplace_back(file, landmark_picture(mean, shapes.F, landmark_ids, margin01, side ? 135 : -135, 2 * tw, 2 * th));
       html << figure(img_tag(file, "landmarks of cluster " + ks, 2 * tw, 2 * th), side ? "seen from the left" : "seen from the right");
     }
     html << "\n<h3>Members</h3>\n<div>";
@@ -299,7 +320,7 @@ ReportSummary write_report(const fs::path& bundle, const fs::path& out, const Re
   write_text_atomically(out / "index.html", html.str());
   summary.images = static_cast<int>(pictures.size());
   summary.cars = static_cast<int>(cars.size());
-  summary.clusters = basis.num_clusters();
+  summary.clusters = static_cast<int>(clusters.size());
   return summary;
 }
 

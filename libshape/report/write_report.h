@@ -4,7 +4,7 @@
 //   REPORT/index.html    tables (cluster sizes, explained variance, LOO errors, per-car metrics, landmark
 //                        reprojection errors; GSNet's release beside ours where the build compared with it)
 //   REPORT/img/*.png     per cluster: its members (shaded), the mean shape and its ±2σ sweeps along the first
-//                        modes (blended with runtime/shape_basis.h), the 66 landmarks on the mean shape,
+//                        modes (mean + c·B from the bundle's .obj and .npy), the 66 landmarks on the mean shape,
 //                        numbered and coloured by vote margin; per car: CAD silhouette over the converted
 //                        mesh's silhouette from three views, with the IoU of each
 //
@@ -28,7 +28,7 @@ struct ReportSummary {
 
 // Reads BUNDLE/manifest.json (which must say "complete": true) and the bundle's meshes, and writes the report
 // into `out`. Throws shape::Error naming the file when the manifest is missing, unreadable or incomplete, a
-// bundle file fails to load (runtime/shape_basis.h's errors), or a file cannot be written.
+// bundle file fails to load (read_mesh, read_npy, or a basis of the wrong shape), or a file cannot be written.
 ReportSummary write_report(const std::filesystem::path& bundle, const std::filesystem::path& out,
                            const ReportOptions& options = {});
 

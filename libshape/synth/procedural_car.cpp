@@ -129,12 +129,20 @@ Design draw_design(CarBody body, std::mt19937_64& rng) {
       d.knot_h = {0.85, 1.15, 1.4, 1.72, 1.76, 1.18, 1.05, 0.8};
       d.clearance = 0.25, d.belt = 1.2, d.tumblehome = 0.15, d.wheel_r = jitter(0.37, 0.02);
       break;
+    case CarBody::Pickup:  // the bed's rails, then the cab
+      d.length = uniform(rng, 5.0, 5.5);
+      d.width = uniform(rng, 1.85, 1.95);
+      d.knot_s = {0, 0.02, 0.40, 0.43, 0.63, 0.75, 0.96, 1};
+      d.knot_h = {0.95, 1.08, 1.08, 1.78, 1.80, 1.22, 1.1, 0.85};
+      d.clearance = 0.24, d.belt = 1.15, d.tumblehome = 0.12, d.wheel_r = jitter(0.38, 0.02);
+      break;
   }
   const double roof_delta = uniform(rng, -0.05, 0.05);
   for (int k = 1; k < 7; ++k) {
     d.knot_h[k] = jitter(d.knot_h[k], 0.03) + (k == 3 || k == 4 ? roof_delta : 0);
     if (k >= 2 && k <= 5) d.knot_s[k] = jitter(d.knot_s[k], 0.015);
   }
+  for (int k = 1; k < 8; ++k) d.knot_s[k] = std::max(d.knot_s[k], d.knot_s[k - 1] + 0.01);  // keep them ordered
   d.exponent = uniform(rng, 3.5, 5.0);
   d.wheel_w = uniform(rng, 0.19, 0.24);
   d.z_front = d.length * (0.5 - uniform(rng, 0.17, 0.21));
@@ -268,7 +276,7 @@ void add_mirrors(const Design& d, Soup& soup) {
 }
 
 void add_interior(const Design& d, CarBody body, Soup& soup) {
-  const int rows = body == CarBody::SUV ? 3 : 2;
+  const int rows = body == CarBody::SUV ? 3 : 2;  // the pickup's cab has two
   const double s_front = 0.5 * (d.knot_s[4] + d.knot_s[5]) - 0.04;
   const double s_back = d.knot_s[3] + (body == CarBody::Sedan ? 0.04 : 0.06);
   for (int r = 0; r < rows; ++r) {
@@ -347,7 +355,8 @@ std::string car_body_category(CarBody body) {
   switch (body) {
     case CarBody::Sedan: return "3x";
     case CarBody::Hatchback: return "2x";
-    case CarBody::SUV: return "SUV";
+    case CarBody::SUV:
+    case CarBody::Pickup: return "SUV";
   }
   return "3x";
 }

@@ -4,7 +4,7 @@
 //
 // The body is a loft of superelliptic cross-sections along the car's length whose roof line follows eight
 // knots (rear end, rear deck, rear-window base, roof rear, roof front, windshield base, hood front, front
-// end) placed per body type; wheel arches lift its underside. Like a CAD export it is a triangle soup of
+// end) placed per body type (sedan, hatchback, SUV, pickup with its cab and bed); wheel arches lift its underside. Like a CAD export it is a triangle soup of
 // several components: the body (upper and lower panels meeting along a seam of duplicated vertices),
 // four wheels (tyre and hub, partly inside the arches, some with reversed winding), two mirrors, and
 // interior parts (seats, dashboard, steering column) that no silhouette sees. Resolutions are drawn per car,
@@ -24,9 +24,10 @@
 
 namespace shape {
 
-enum class CarBody { Sedan, Hatchback, SUV };
+enum class CarBody { Sedan, Hatchback, SUV, Pickup };
 
-// ApolloCar3D's coarse type of a body: "3x" (sedan, three boxes), "2x" (hatchback), "SUV".
+// ApolloCar3D's coarse type of a body: "3x" (sedan, three boxes), "2x" (hatchback), "SUV" (SUV, and the
+// pickup, which has no type of its own there).
 std::string car_body_category(CarBody body);
 
 struct ProceduralCar {

@@ -58,6 +58,11 @@ CarPose draw_pose(const ProceduralCar& car, const Intrinsics& K, std::mt19937_64
 
 }  // namespace
 
+CarBody synth_body(int index) {
+  static const CarBody cycle[4] = {CarBody::Sedan, CarBody::Hatchback, CarBody::SUV, CarBody::Pickup};
+  return cycle[((index % 4) + 4) % 4];
+}
+
 SynthSummary write_synth_dataset(const std::filesystem::path& dir, const SynthOptions& o) {
   if (o.cars < 1 || o.instances_per_car < 1 || o.cars_per_image < 1)
     throw Error("synth: cars, instances per car and cars per image must be at least 1");
@@ -65,16 +70,17 @@ SynthSummary write_synth_dataset(const std::filesystem::path& dir, const SynthOp
     throw Error("synth: keypoint noise must be a finite number >= 0");
 
   std::mt19937_64 rng(o.seed);
-  const CarBody bodies[3] = {CarBody::Sedan, CarBody::Hatchback, CarBody::SUV};
-  const char* body_names[3] = {"sedan", "hatchback", "suv"};
   std::vector<ProceduralCar> cars;
   SynthSummary summary;
   std::ostringstream csv;
   csv << "id,name,category,category_id\n";
   for (int i = 0; i < o.cars; ++i) {
     char name[64];
-    std::snprintf(name, sizeof name, "synth-%s-%02d", body_names[i % 3], i);
-    cars.push_back(make_procedural_car(bodies[i % 3], name, rng));
+    const CarBody body = synth_body(i);
+    const char* word = body == CarBody::Sedan ? "sedan" : body == CarBody::Hatchback ? "hatchback"
+                       : body == CarBody::SUV ? "suv" : "pickup";
+    std::snprintf(name, sizeof name, "synth-%s-%02d", word, i);
+    cars.push_back(make_procedural_car(body, name, rng));
     const ProceduralCar& car = cars.back();
     write_text_atomically(dir / "car_models_json" / (car.name + ".json"), car_json(car).dump());
     const std::string category = car_body_category(car.body);

@@ -11,9 +11,12 @@
 //                                   visibility from a depth test against the car's own mesh
 //                                   (landmarks/visible_vertices.h), coordinates with Gaussian pixel noise
 //
-// Bodies cycle through sedan, hatchback and SUV. Deterministic for a given seed (its own generator, no
+// Bodies cycle through sedan, hatchback, SUV and pickup (synth_body), so the default dozen makes four groups
+// of three, as many as GSNet's four clusters. Deterministic for a given seed (its own generator, no
 // platform-dependent distributions). Every file is written atomically.
 #include <filesystem>
+
+#include "libshape/synth/procedural_car.h"
 
 namespace shape {
 
@@ -30,6 +33,9 @@ struct SynthSummary {
   long labelled_keypoints = 0;  // over all annotations
   long vertices = 0, faces = 0;  // over all cars
 };
+
+// The body type of car `index` of a set. Never throws.
+CarBody synth_body(int index);
 
 // Writes the set into `dir` (created when missing). Throws shape::Error on options out of range (cars < 1,
 // instances_per_car < 1, cars_per_image < 1, negative or non-finite noise) or a file that cannot be written.
