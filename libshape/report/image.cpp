@@ -24,11 +24,6 @@ void Image::set(int x, int y, Rgb c) {
   rgb[i] = c.r, rgb[i + 1] = c.g, rgb[i + 2] = c.b;
 }
 
-Rgb Image::get(int x, int y) const {
-  const size_t i = (static_cast<size_t>(y) * width + x) * 3;
-  return {rgb[i], rgb[i + 1], rgb[i + 2]};
-}
-
 void draw_disc(Image& img, double cx, double cy, double radius, Rgb fill, Rgb outline) {
   const int x0 = static_cast<int>(std::floor(cx - radius - 1)), x1 = static_cast<int>(std::ceil(cx + radius + 1));
   const int y0 = static_cast<int>(std::floor(cy - radius - 1)), y1 = static_cast<int>(std::ceil(cy + radius + 1));

@@ -21,7 +21,6 @@ struct Image {
   Image() = default;
 
   void set(int x, int y, Rgb c);  // ignores pixels outside the image
-  Rgb get(int x, int y) const;    // precondition: inside
 };
 
 // A filled disc of `radius` pixels centred at (cx, cy), with a one-pixel `outline`.
