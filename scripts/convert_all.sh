@@ -34,6 +34,7 @@ PY
 
 if "$cli" eval --help > /dev/null 2>&1; then
   "$cli" eval --cad "$shared/data/apollocar3d/car_models_json" --meshes "$out"
-  "$cli" eval --cad "$shared/data/apollocar3d/car_models_json" --meshes "$shared/reference/gsnet-release/car_deform_result" --scale "$(echo "1/0.35" | bc -l)"
+  "$cli" eval --cad "$shared/data/apollocar3d/car_models_json" --meshes "$shared/reference/gsnet-release/car_deform_result" \
+    --models "$shared/data/apollocar3d/car_models.csv" --scale 2.857142857142857
 fi
 exit $status

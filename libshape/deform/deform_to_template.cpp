@@ -30,9 +30,10 @@ void check_options(const DeformOptions& o) {
     if (s.resolution < 4 || s.resolution > 4096 || !(s.sigma > 0) || s.iterations < 0)
       throw Error("deform: bad stage (resolution " + std::to_string(s.resolution) + ", sigma " +
                   std::to_string(s.sigma) + ", iterations " + std::to_string(s.iterations) + ")");
-  if (!(o.lr > 0) || !(o.beta1 >= 0 && o.beta1 < 1) || !(o.beta2 >= 0 && o.beta2 < 1))
+  if (!(o.lr > 0 && std::isfinite(o.lr)) || !(o.beta1 >= 0 && o.beta1 < 1) || !(o.beta2 >= 0 && o.beta2 < 1))
     throw Error("deform: bad Adam parameters");
   if (!(o.laplacian_weight >= 0) || !(o.flatten_weight >= 0)) throw Error("deform: regularizer weights must be ≥ 0");
+  if (!(o.stage_end_lr > 0 && o.stage_end_lr <= 1)) throw Error("deform: stage_end_lr must be in (0, 1]");
   if (!(o.init_fill > 0 && o.init_fill < 1)) throw Error("deform: init_fill must be in (0, 1)");
 }
 
@@ -83,14 +84,14 @@ struct Parametrization {
 struct Adam {
   Eigen::MatrixXd m, v;
   double b1t = 1, b2t = 1;
-  void step(Eigen::MatrixXd& x, const Eigen::MatrixXd& g, const DeformOptions& o) {
+  void step(Eigen::MatrixXd& x, const Eigen::MatrixXd& g, const DeformOptions& o, double lr) {
     if (m.size() == 0) m = v = Eigen::MatrixXd::Zero(x.rows(), x.cols());
     b1t *= o.beta1;
     b2t *= o.beta2;
     m = o.beta1 * m + (1 - o.beta1) * g;
     v = o.beta2 * v + (1 - o.beta2) * g.cwiseProduct(g);
     // PyTorch's update: x −= lr/(1 − β1ᵗ) · m / (sqrt(v/(1 − β2ᵗ)) + ε).
-    x.array() -= (o.lr / (1 - b1t)) * m.array() / ((v.array() / (1 - b2t)).sqrt() + 1e-8);
+    x.array() -= (lr / (1 - b1t)) * m.array() / ((v.array() / (1 - b2t)).sqrt() + 1e-8);
   }
 };
 
@@ -115,6 +116,7 @@ DeformOptions reference_deform_options() {
   o.views_per_iteration = 0;
   o.stages = {{64, 1e-4, 2000}};
   o.init = DeformInit::Template;
+  o.stage_end_lr = 1.0;
   return o;
 }
 
@@ -207,8 +209,11 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
                     std::to_string(r.iterations));
       const Eigen::MatrixXd g_disp = gradV.cwiseProduct(dv_dd);
       const Eigen::MatrixXd g_c = gradV.cwiseProduct(dv_dc).colwise().sum();
-      adam_d.step(displace, g_disp, o);
-      adam_c.step(centre, g_c, o);
+      // Cosine decay within each stage, from lr to lr·stage_end_lr: the final steps stop jittering.
+      const double phase = stage.iterations > 1 ? static_cast<double>(it) / (stage.iterations - 1) : 1.0;
+      const double lr = o.lr * (o.stage_end_lr + (1 - o.stage_end_lr) * 0.5 * (1 + std::cos(3.14159265358979 * phase)));
+      adam_d.step(displace, g_disp, o, lr);
+      adam_c.step(centre, g_c, o, lr);
       ++r.iterations;
     }
   }

@@ -41,10 +41,15 @@ struct DeformOptions {
   double camera_distance = 2.732;       // SoftRas's distance
   double viewing_angle_deg = 15.0;      // SoftRas demo_deform's half field of view
   double view_phase = 0.0;
-  std::vector<DeformStage> stages = {{32, 4e-4, 150}, {64, 1e-4, 150}, {128, 2.5e-5, 100}};
+  // Coarse to fine. σ shrinks faster than the pixel area: the soft silhouette of a closed mesh is wider
+  // than its hard one (front and back faces meet at the rim, and each adds D there), so a σ of a third of
+  // a pixel (SoftRas's 1e-4 at 64²) fits a mesh about half a pixel too small; 0.1–0.2 pixel in the fine
+  // stages removes that bias (measured: docs/conversion.md).
+  std::vector<DeformStage> stages = {{32, 1e-4, 150}, {64, 2.5e-5, 150}, {128, 3e-6, 50}, {256, 1e-6, 50}};
   double laplacian_weight = 0.03;
   double flatten_weight = 0.0003;
   double lr = 0.01, beta1 = 0.5, beta2 = 0.99;  // Adam, as SoftRas
+  double stage_end_lr = 0.1;            // within each stage lr decays (cosine) to lr · stage_end_lr; 1: constant
   DeformInit init = DeformInit::BoundingEllipsoid;
   double init_fill = 0.9;               // BoundingEllipsoid: fraction of the half extents
   double cull_eps = 1e-4;               // soft rasterizer: faces with D < cull_eps at a pixel are skipped
