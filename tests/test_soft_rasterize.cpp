@@ -34,7 +34,7 @@ void check_gradient(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const sh
   std::vector<double> dA;
   loss(fwd.alpha, &dA);
   Eigen::MatrixXd g = Eigen::MatrixXd::Zero(V.rows(), 3);
-  shape::soft_rasterize_backward(V, F, cam, s, fwd, dA, g);
+  shape::soft_rasterize_backward(V, cam, fwd, dA, g);
 
   Eigen::MatrixXd fd(V.rows(), 3);
   const double h = 1e-6;
@@ -108,7 +108,7 @@ TEST(SoftRasterize, SaturatedPixelsStayFiniteWithZeroGradient) {
   EXPECT_LT(fwd.log_transmittance[centre], -700.0);
   std::vector<double> dA(fwd.alpha.size(), 1.0);
   Eigen::MatrixXd g = Eigen::MatrixXd::Zero(3, 3);
-  shape::soft_rasterize_backward(V, F, cam, s, fwd, dA, g);
+  shape::soft_rasterize_backward(V, cam, fwd, dA, g);
   EXPECT_TRUE(g.allFinite());
   EXPECT_GT(g.norm(), 0.0);  // the rim pixels still pull the edges
 }
@@ -160,7 +160,7 @@ TEST(SoftRasterize, RejectsBadInput) {
   EXPECT_THROW(shape::soft_rasterize(V, F, cam, {64, 64, 1e-4, 0.7}), shape::Error);
   const auto fwd = shape::soft_rasterize(V, F, cam, {});
   Eigen::MatrixXd g = Eigen::MatrixXd::Zero(3, 3);
-  EXPECT_THROW(shape::soft_rasterize_backward(V, F, cam, {}, fwd, std::vector<double>(5), g), shape::Error);
+  EXPECT_THROW(shape::soft_rasterize_backward(V, cam, fwd, std::vector<double>(5), g), shape::Error);
   EXPECT_THROW(shape::neg_iou_loss({0.5}, {1.0, 0.0}), shape::Error);
 }
 
