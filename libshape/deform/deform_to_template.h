@@ -56,8 +56,9 @@ struct DeformOptions {
   unsigned seed = 0;                    // drives the per-iteration view subsets
 };
 
-// SoftRas's demo_deform configuration: 120 views at 64×64, σ = 1e-4, 2000 iterations, template × 0.5 init,
-// all views every step.
+// SoftRas's demo_deform configuration: 120 views at 64×64, σ = 1e-4, 2000 iterations at a constant lr,
+// template × 0.5 init, all views every step. SoftRas's own 120 cameras (its binary camera.npy) are replaced
+// by the Fibonacci set of sphere_cameras at the same distance and viewing angle.
 DeformOptions reference_deform_options();
 
 struct DeformResult {
