@@ -112,6 +112,7 @@ nlohmann::json to_json(const DeformOptions& o) {
           {"lr", o.lr},
           {"beta1", o.beta1},
           {"beta2", o.beta2},
+          {"stage_end_lr", o.stage_end_lr},
           {"init", o.init == DeformInit::Template ? "template" : "bounding_ellipsoid"},
           {"init_fill", o.init_fill},
           {"cull_eps", o.cull_eps},
