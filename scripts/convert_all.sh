@@ -1,10 +1,9 @@
 #!/usr/bin/env bash
 # Converts all 79 ApolloCar3D CAD models with `shapekit deform` on both cores, prints the wall time and a
-# summary of the per-car JSON files, then evaluates the result (and GSNet's release) with `shapekit eval`
-# when that subcommand exists.
+# summary of the per-car JSON files, then evaluates the result and GSNet's release with `shapekit eval`.
 #
 #   scripts/convert_all.sh [OUT_DIR] [extra shapekit deform flags, e.g. --reference]
-#   BUILD=build-foo scripts/convert_all.sh out/deform-default
+#   BUILD=other-build-folder scripts/convert_all.sh out/deform-default
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${BUILD:-$root/build}
@@ -32,9 +31,7 @@ if rows:
     print(f"closed: {sum(bool(x['closed']) for x in q)} of {len(q)}")
 PY
 
-if "$cli" eval --help > /dev/null 2>&1; then
-  "$cli" eval --cad "$shared/data/apollocar3d/car_models_json" --meshes "$out"
-  "$cli" eval --cad "$shared/data/apollocar3d/car_models_json" --meshes "$shared/reference/gsnet-release/car_deform_result" \
-    --models "$shared/data/apollocar3d/car_models.csv" --scale 2.857142857142857
-fi
+"$cli" eval --cad "$shared/data/apollocar3d/car_models_json" --meshes "$out"
+"$cli" eval --cad "$shared/data/apollocar3d/car_models_json" --meshes "$shared/reference/gsnet-release/car_deform_result" \
+  --models "$shared/data/apollocar3d/car_models.csv" --scale 2.857142857142857
 exit $status

@@ -3,7 +3,7 @@
 # models with `shapekit eval`, both cores, and writes the per-car JSON (docs/evaluation.md has the figures).
 #
 #   scripts/eval_gsnet.sh [JSON_OUT] [extra shapekit eval flags]
-#   BUILD=build-foo scripts/eval_gsnet.sh out/eval-gsnet.json
+#   BUILD=other-build-folder scripts/eval_gsnet.sh out/eval-gsnet.json
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${BUILD:-$root/build}
