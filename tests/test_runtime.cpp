@@ -208,6 +208,19 @@ TEST(Runtime, LoadsOurLayoutAndBlendsIt) {
   EXPECT_LT((b.blend(p, c) - ref).cwiseAbs().maxCoeff(), 1e-12);
 }
 
+TEST(Runtime, OneMemberClusterWithoutComponentsBlendsToItsMean) {
+  SyntheticBundle s;
+  s.write_basis(1, Eigen::MatrixXd(0, 3 * s.n));
+  const ShapeBasis b = ShapeBasis::load(s.dir.path());
+  ASSERT_EQ(b.components(1), 0);
+  EXPECT_EQ(b.num_components(), 3);
+  std::mt19937 rng(3);
+  const Eigen::VectorXd c = random_vector(3, rng, 1.0);
+  const Eigen::MatrixXd ref = independent_blend(s.dir.path(), 2, Eigen::Vector2d(0, 1), split(b, c), 1.0);
+  EXPECT_LT((b.blend(Eigen::Vector2d(0, 1), c) - ref).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((b.blend(Eigen::Vector2d(0, 1), c) - s.means[1]).cwiseAbs().maxCoeff(), 1e-12);
+}
+
 TEST(Runtime, BlendRefusesBadInput) {
   SyntheticBundle s;
   const ShapeBasis b = ShapeBasis::load(s.dir.path());

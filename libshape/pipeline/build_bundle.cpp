@@ -463,8 +463,7 @@ BuildSummary build_bundle(const BuildOptions& opt, ProgressLog& log) {
            std::to_string(lm_rec["in_sample"].value("median_px", 0.0)) + " px");
   log.end_step(timings["landmarks_s"]);
 
-  // The bundle is for the runtime: say whether it loads there (a one-car cluster has no basis, which the
-  // runtime refuses) rather than let a training job find out.
+  // The bundle is for the runtime: say whether it loads there rather than let a training job find out.
   try {
     const ShapeBasis basis = ShapeBasis::load(opt.out);
     manifest["runtime"] = {{"loadable", true}, {"clusters", basis.num_clusters()}, {"components", basis.num_components()}};

@@ -74,12 +74,13 @@ ShapeBasis ShapeBasis::load(const fs::path& dir, const ShapeBasisOptions& option
     if (a.shape[1] != static_cast<std::size_t>(b.num_vertices_))
       throw Error(quoted(bp) + ": " + std::to_string(a.shape[1]) + " vertices, but the mean shapes have " +
                   std::to_string(b.num_vertices_));
-    if (a.shape[0] == 0) throw Error(quoted(bp) + ": the basis has no components");
+    // A cluster with a single member has a basis of zero rows: it is represented by its mean alone, and its
+    // term in the blend is p_k · mean_k, GSNet's formula with an empty c_k.
     for (double x : a.values)
       if (!std::isfinite(x)) throw Error(quoted(bp) + ": non-finite value in the basis");
     RowMatrixXd B = rows_of(a, 1.0);
-    const double err =
-        (B * B.transpose() - Eigen::MatrixXd::Identity(B.rows(), B.rows())).cwiseAbs().maxCoeff();
+    const double err = B.rows() == 0 ? 0.0
+        : (B * B.transpose() - Eigen::MatrixXd::Identity(B.rows(), B.rows())).cwiseAbs().maxCoeff();
     if (err > 1e-8)
       throw Error(quoted(bp) + ": basis rows are not orthonormal (max |B·Bᵀ − I| = " + std::to_string(err) + ")");
     means.push_back(V * options.scale);
