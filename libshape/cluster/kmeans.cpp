@@ -9,13 +9,10 @@
 #include <vector>
 
 #include "libshape/core/error.h"
+#include "libshape/core/portable_random.h"
 
 namespace shape {
 namespace {
-
-// Uniform in [0, 1) from the generator's bits, so the draw does not depend on the standard library's
-// distribution implementation.
-double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
 
 // Samples are the columns of Xt (d × n) inside this file: each sample is then contiguous in memory.
 Eigen::VectorXd squared_distances_to(const Eigen::MatrixXd& Xt, const Eigen::VectorXd& c) {
@@ -37,7 +34,7 @@ Eigen::MatrixXd seed_plus_plus(const Eigen::MatrixXd& Xt, int k, std::mt19937_64
   const Eigen::Index n = Xt.cols();
   const int trials = 2 + static_cast<int>(std::log(static_cast<double>(k)));
   Eigen::MatrixXd C(Xt.rows(), k);
-  C.col(0) = Xt.col(static_cast<Eigen::Index>(uniform01(rng) * static_cast<double>(n)));
+  C.col(0) = Xt.col(static_cast<Eigen::Index>(portable_uniform(rng, 0, 1) * static_cast<double>(n)));
   Eigen::VectorXd closest = squared_distances_to(Xt, C.col(0));
   for (int c = 1; c < k; ++c) {
     double best_potential = std::numeric_limits<double>::infinity();
@@ -45,8 +42,8 @@ Eigen::MatrixXd seed_plus_plus(const Eigen::MatrixXd& Xt, int k, std::mt19937_64
     Eigen::VectorXd best_closest;
     const bool all_covered = closest.sum() <= 0;  // fewer distinct samples than k: any one will do
     for (int t = 0; t < trials; ++t) {
-      const Eigen::Index cand = all_covered ? static_cast<Eigen::Index>(uniform01(rng) * static_cast<double>(n))
-                                            : sample_weighted(closest, uniform01(rng));
+      const Eigen::Index cand = all_covered ? static_cast<Eigen::Index>(portable_uniform(rng, 0, 1) * static_cast<double>(n))
+                                            : sample_weighted(closest, portable_uniform(rng, 0, 1));
       Eigen::VectorXd d = closest.cwiseMin(squared_distances_to(Xt, Xt.col(cand)));
       if (d.sum() < best_potential) {
         best_potential = d.sum();

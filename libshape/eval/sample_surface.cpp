@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 
 #include "libshape/core/error.h"
+#include "libshape/core/portable_random.h"
 
 namespace shape {
 
@@ -29,8 +30,7 @@ SurfaceSamples sample_surface(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F
     throw Error("sample_surface: the mesh's total area is zero or not finite");
 
   std::mt19937_64 rng(seed);
-  // 53 random bits → [0, 1): std::uniform_real_distribution's output differs between standard libraries.
-  auto uniform = [&rng] { return static_cast<double>(rng() >> 11) * 0x1.0p-53; };
+  auto uniform = [&rng] { return portable_uniform(rng, 0, 1); };
   SurfaceSamples s;
   s.points.resize(n, 3);
   s.faces.resize(n);

@@ -7,7 +7,7 @@
 
 #include <Eigen/Geometry>
 
-#include "libshape/synth/portable_random.h"
+#include "libshape/core/portable_random.h"
 
 namespace shape {
 namespace {

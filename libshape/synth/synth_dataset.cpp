@@ -11,7 +11,7 @@
 #include "libshape/io/atomic_write.h"
 #include "libshape/landmarks/visible_vertices.h"
 #include "libshape/render/pose_projection.h"
-#include "libshape/synth/portable_random.h"
+#include "libshape/core/portable_random.h"
 #include "libshape/synth/procedural_car.h"
 
 namespace shape {

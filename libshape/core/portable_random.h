@@ -1,7 +1,7 @@
 #pragma once
-// Random draws computed from a std::mt19937_64's raw output only, so that a seed gives the same synthetic
-// set with every standard library (std::uniform_real_distribution and std::normal_distribution are
-// implementation-defined).
+// Random draws computed from a std::mt19937_64's raw output only, so that a seed gives the same result
+// (synthetic sets, k-means seeding, surface samples) with every standard library
+// (std::uniform_real_distribution and std::normal_distribution are implementation-defined).
 #include <cmath>
 #include <random>
 
