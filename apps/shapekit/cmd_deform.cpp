@@ -13,6 +13,7 @@
 
 #include "apps/shapekit/command.h"
 #include "libshape/core/error.h"
+#include "libshape/deform/deform_options_json.h"
 #include "libshape/deform/deform_to_template.h"
 #include "libshape/eval/mesh_quality.h"
 #include "libshape/io/atomic_write.h"
@@ -82,21 +83,8 @@ shape::DeformOptions make_options(const Options& o) {
 }
 
 nlohmann::json options_json(const shape::DeformOptions& d, bool reference) {
-  nlohmann::json j;
+  nlohmann::json j = shape::deform_options_to_json(d);
   j["configuration"] = reference ? "softras-reference" : "default";
-  j["views"] = d.views;
-  j["views_per_iteration"] = d.views_per_iteration;
-  j["camera_distance"] = d.camera_distance;
-  j["viewing_angle_deg"] = d.viewing_angle_deg;
-  j["stages"] = nlohmann::json::array();
-  for (const auto& s : d.stages) j["stages"].push_back({{"resolution", s.resolution}, {"sigma", s.sigma}, {"iterations", s.iterations}});
-  j["laplacian_weight"] = d.laplacian_weight;
-  j["flatten_weight"] = d.flatten_weight;
-  j["adam"] = {{"lr", d.lr}, {"beta1", d.beta1}, {"beta2", d.beta2}};
-  j["init"] = d.init == shape::DeformInit::Template ? "template" : "bounding-ellipsoid";
-  j["init_fill"] = d.init_fill;
-  j["cull_eps"] = d.cull_eps;
-  j["seed"] = d.seed;
   return j;
 }
 

@@ -11,6 +11,7 @@
 
 #include "libshape/cluster/mesh_set.h"
 #include "libshape/core/error.h"
+#include "libshape/deform/deform_options_json.h"
 #include "libshape/eval/evaluate_set.h"
 #include "libshape/io/atomic_write.h"
 #include "libshape/io/car_models.h"
@@ -98,27 +99,6 @@ std::string iso_time_utc() {
 
 }  // namespace
 
-nlohmann::json to_json(const DeformOptions& o) {
-  nlohmann::json stages = nlohmann::json::array();
-  for (const auto& s : o.stages) stages.push_back({{"resolution", s.resolution}, {"sigma", s.sigma}, {"iterations", s.iterations}});
-  return {{"views", o.views},
-          {"views_per_iteration", o.views_per_iteration},
-          {"camera_distance", o.camera_distance},
-          {"viewing_angle_deg", o.viewing_angle_deg},
-          {"view_phase", o.view_phase},
-          {"stages", stages},
-          {"laplacian_weight", o.laplacian_weight},
-          {"flatten_weight", o.flatten_weight},
-          {"lr", o.lr},
-          {"beta1", o.beta1},
-          {"beta2", o.beta2},
-          {"stage_end_lr", o.stage_end_lr},
-          {"init", o.init == DeformInit::Template ? "template" : "bounding_ellipsoid"},
-          {"init_fill", o.init_fill},
-          {"cull_eps", o.cull_eps},
-          {"seed", o.seed}};
-}
-
 DeformOptions deform_preset(const std::string& text) {
   if (text == "default") return DeformOptions();
   if (text == "reference") return reference_deform_options();
@@ -187,7 +167,7 @@ BuildSummary build_bundle(const BuildOptions& opt, ProgressLog& log) {
   load_template(opt.template_path, TV, TF);
   const std::string templ_sha = template_hash(opt.template_path, TV, TF);
   const std::string version = SHAPEKIT_VERSION;
-  const nlohmann::json deform_params = to_json(opt.deform), eval_params = to_json(opt.eval);
+  const nlohmann::json deform_params = deform_options_to_json(opt.deform), eval_params = to_json(opt.eval);
 
   std::vector<Car> cars;
   for (size_t i = 0; i < all_cars.size(); ++i)

@@ -71,8 +71,4 @@ BuildSummary build_bundle(const BuildOptions& options, ProgressLog& log);
 DeformOptions deform_preset(const std::string& text);
 EvalOptions eval_preset(const std::string& text);
 
-// JSON forms of the parameters, as the manifest records them and the conversion keys hash them: every field
-// of DeformOptions must appear here, or changing it would reuse conversions made without it.
-nlohmann::json to_json(const DeformOptions& o);
-
 }  // namespace shape

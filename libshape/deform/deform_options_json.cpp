@@ -1,0 +1,26 @@
+#include "libshape/deform/deform_options_json.h"
+
+namespace shape {
+
+nlohmann::json deform_options_to_json(const DeformOptions& o) {
+  nlohmann::json stages = nlohmann::json::array();
+  for (const auto& s : o.stages) stages.push_back({{"resolution", s.resolution}, {"sigma", s.sigma}, {"iterations", s.iterations}});
+  return {{"views", o.views},
+          {"views_per_iteration", o.views_per_iteration},
+          {"camera_distance", o.camera_distance},
+          {"viewing_angle_deg", o.viewing_angle_deg},
+          {"view_phase", o.view_phase},
+          {"stages", stages},
+          {"laplacian_weight", o.laplacian_weight},
+          {"flatten_weight", o.flatten_weight},
+          {"lr", o.lr},
+          {"beta1", o.beta1},
+          {"beta2", o.beta2},
+          {"stage_end_lr", o.stage_end_lr},
+          {"init", o.init == DeformInit::Template ? "template" : "bounding_ellipsoid"},
+          {"init_fill", o.init_fill},
+          {"cull_eps", o.cull_eps},
+          {"seed", o.seed}};
+}
+
+}  // namespace shape
