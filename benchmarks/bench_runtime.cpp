@@ -7,6 +7,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include "libshape/io/annotations.h"
 #include "libshape/runtime/reprojection.h"
 #include "libshape/runtime/shape_basis.h"
 
@@ -22,12 +23,8 @@ const shape::ShapeBasis* gsnet_basis() {
 }
 
 shape::Intrinsics apollo_intrinsics() {
-  shape::Intrinsics K;
-  K.fx = 2304.5479;
-  K.fy = 2305.8757;
-  K.cx = 1686.2379;
-  K.cy = 1354.9849;
-  return K;
+  return shape::read_camera_intrinsics(std::filesystem::path(SHAPEKIT_SHARED_DIR) / "data" / "apollocar3d" /
+                                       "camera_intrinsic.json");
 }
 
 // Random but fixed inputs: softmax-like probabilities, N(0, 1) coefficients, cars 8-40 m ahead.

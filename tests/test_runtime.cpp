@@ -2,14 +2,14 @@
 // computation, refused bundles, Jacobians against finite differences, the projection convention.
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <random>
 
 #include <Eigen/QR>
-#include <nlohmann/json.hpp>
 
 #include "libshape/core/error.h"
+#include "libshape/io/annotations.h"
 #include "libshape/io/atomic_write.h"
+#include "libshape/io/car_models.h"
 #include "libshape/io/npy.h"
 #include "libshape/io/read_mesh.h"
 #include "libshape/io/write_mesh.h"
@@ -374,23 +374,20 @@ TEST(Runtime, ProjectionFollowsTheReadmeConvention) {
 TEST(Runtime, GsnetLandmarksReprojectOntoAnnotatedKeypoints) {
   SHAPEKIT_REQUIRE_SHARED();
   const ShapeBasis b = ShapeBasis::load(test::gsnet_dir(), {kGsnetScale});
-  std::ifstream in(test::apollo_dir() / "keypoints_vote.json");
-  const nlohmann::json j = nlohmann::json::parse(in);
+  const Intrinsics K = read_camera_intrinsics(test::apollo_dir() / "camera_intrinsic.json");
+  const KeypointAnnotations ann = read_keypoint_annotations(
+      test::apollo_dir() / "keypoints_vote.json", read_car_models(test::apollo_dir() / "car_models.csv"), K);
   std::vector<double> errors;
   int cars = 0;
-  for (const auto& a : j.at("annotations")) {
+  for (const CarAnnotation& a : ann.cars) {
     if (cars == 30) break;
-    const auto kp = a.at("keypoints").get<std::vector<double>>();
-    const auto pose = a.at("pose").get<std::vector<double>>();
-    Eigen::MatrixXd K66(66, 3);
-    for (int k = 0; k < 66 * 3; ++k) K66(k / 3, k % 3) = kp[k];
-    if ((K66.col(2).array() > 0).count() < 10 || pose[5] < 2) continue;
+    const Eigen::MatrixXd K66 = a.keypoints;
+    if ((K66.col(2).array() > 0).count() < 10 || a.pose.t.z() < 2) continue;
     Eigen::MatrixXd V;
     Eigen::MatrixXi F;
-    read_obj(test::gsnet_dir() / "car_deform_result" / (std::to_string(a.at("category_id").get<int>()) + ".obj"), V, F);
+    read_obj(test::gsnet_dir() / "car_deform_result" / (std::to_string(a.model_id) + ".obj"), V, F);
     const Eigen::MatrixXd L = b.landmarks(V * kGsnetScale);
-    const CarPose P = CarPose::from_array({pose[0], pose[1], pose[2], pose[3], pose[4], pose[5]});
-    const Eigen::MatrixXd uv = project_posed(L, P, apollo_intrinsics()).leftCols(2);
+    const Eigen::MatrixXd uv = project_posed(L, a.pose, K).leftCols(2);
     double sum = 0;
     for (int k = 0; k < 66; ++k)
       if (K66(k, 2) > 0) {
