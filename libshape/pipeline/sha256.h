@@ -1,12 +1,12 @@
 #pragma once
-// SHA-256 (FIPS 180-4) of bytes and files: the content hashes the build manifest records and the step cache
+// SHA-256 (OpenSSL) of bytes and files: the content hashes the build manifest records and the step cache
 // keys its outputs by.
 #include <filesystem>
 #include <string>
 
 namespace shape {
 
-// Lower-case hex digest of `bytes`. Never throws.
+// Lower-case hex digest of `bytes`. Throws shape::Error only if OpenSSL itself fails.
 std::string sha256_hex(const std::string& bytes);
 
 // Lower-case hex digest of a file's content, read in blocks. Throws shape::Error naming the file when it
