@@ -105,7 +105,8 @@ TEST(SoftRasterize, SaturatedPixelsStayFiniteWithZeroGradient) {
   const auto fwd = shape::soft_rasterize(V, F, cam, s);
   const int centre = 16 * 32 + 16;
   EXPECT_EQ(fwd.alpha[centre], 1.0);
-  EXPECT_LT(fwd.log_transmittance[centre], -700.0);
+  // Deep inside, each copy's D is clamped to 1 − cull_eps: 50 · log(1e-4) ≈ −460.
+  EXPECT_NEAR(fwd.log_transmittance[centre], 50 * std::log(1e-4), 1e-6);
   std::vector<double> dA(fwd.alpha.size(), 1.0);
   Eigen::MatrixXd g = Eigen::MatrixXd::Zero(3, 3);
   shape::soft_rasterize_backward(V, cam, fwd, dA, g);

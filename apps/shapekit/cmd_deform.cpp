@@ -14,6 +14,7 @@
 #include "apps/shapekit/command.h"
 #include "libshape/core/error.h"
 #include "libshape/deform/deform_options_json.h"
+#include "libshape/deform/deform_preset.h"
 #include "libshape/deform/deform_to_template.h"
 #include "libshape/eval/mesh_quality.h"
 #include "libshape/io/atomic_write.h"
@@ -28,8 +29,9 @@ namespace {
 
 struct Options {
   std::vector<std::string> cad;
-  std::string out, templ;
+  std::string out, templ, schedule = "default";
   int views = 0, res = 0, iters = 0, threads = 2, views_per_iteration = -1;
+  double surface_weight = -1;
   unsigned seed = 0;
   bool reference = false;
 };
@@ -57,10 +59,11 @@ std::vector<fs::path> expand_inputs(const std::vector<std::string>& args) {
 // --res sets the last stage's resolution (earlier stages keep their ratio to it, σ scales with the pixel
 // area); --iters sets the total step count, split over the stages in their original proportions.
 shape::DeformOptions make_options(const Options& o) {
-  shape::DeformOptions d = o.reference ? shape::reference_deform_options() : shape::DeformOptions();
+  shape::DeformOptions d = shape::deform_preset(o.reference ? "reference" : o.schedule);
   if (o.views > 0) d.views = o.views;
   if (o.views_per_iteration >= 0) d.views_per_iteration = o.views_per_iteration;
   d.seed = o.seed;
+  if (o.surface_weight >= 0) d.surface_weight = o.surface_weight;
   if (o.res > 0) {
     const double f = static_cast<double>(o.res) / d.stages.back().resolution;
     for (auto& s : d.stages) {
@@ -82,9 +85,9 @@ shape::DeformOptions make_options(const Options& o) {
   return d;
 }
 
-nlohmann::json options_json(const shape::DeformOptions& d, bool reference) {
+nlohmann::json options_json(const shape::DeformOptions& d, const std::string& configuration) {
   nlohmann::json j = shape::deform_options_to_json(d);
-  j["configuration"] = reference ? "softras-reference" : "default";
+  j["configuration"] = configuration;
   return j;
 }
 
@@ -93,7 +96,7 @@ struct Setup {
   Eigen::MatrixXi F;
 };
 
-nlohmann::json convert_one(const fs::path& file, const Setup& t, const shape::DeformOptions& d, bool reference,
+nlohmann::json convert_one(const fs::path& file, const Setup& t, const shape::DeformOptions& d, const std::string& configuration,
                            const fs::path& out_dir) {
   Eigen::MatrixXd V;
   Eigen::MatrixXi F;
@@ -105,11 +108,13 @@ nlohmann::json convert_one(const fs::path& file, const Setup& t, const shape::De
   nlohmann::json j;
   j["input"] = file.string();
   j["output"] = (out_dir / (stem + ".obj")).string();
-  j["parameters"] = options_json(d, reference);
+  j["parameters"] = options_json(d, configuration);
   j["normalization"] = {{"center", {r.center.x(), r.center.y(), r.center.z()}},
                         {"scale", r.scale},
                         {"note", "normalized = (cad - center) * scale; the .obj is in the CAD frame, metres"}};
-  j["losses"] = {{"neg_iou", r.iou_loss}, {"laplacian", r.laplacian_loss}, {"flatten", r.flatten_loss}, {"total", r.total_loss}};
+  j["losses"] = {{"neg_iou", r.iou_loss},   {"laplacian", r.laplacian_loss}, {"flatten", r.flatten_loss},
+                 {"surface", r.surface_loss}, {"total", r.total_loss}};
+  j["surface_faces"] = r.surface_faces;
   j["iterations"] = r.iterations;
   j["seconds"] = r.seconds;
   j["cpu_seconds"] = r.cpu_seconds;
@@ -135,6 +140,11 @@ shapekit::Command cmd(
       app.add_option("--iters", o->iters, "total optimization steps, split over the stages");
       app.add_option("--threads", o->threads, "cars converted in parallel (default 2)")->check(CLI::Range(1, 256));
       app.add_option("--seed", o->seed, "seed of the per-step view subsets");
+      app.add_option("--surface-weight", o->surface_weight,
+                     "weight of the 3D term towards the CAD's outer surface (0: silhouettes only)")
+          ->check(CLI::Range(0.0, 1e6));
+      app.add_option("--schedule", o->schedule,
+                     "quick, default, reference, or stages RES:SIGMA:ITERS[,...] on the default options");
       app.add_flag("--reference", o->reference, "SoftRas demo_deform's configuration (120 views, 64², σ 1e-4, 2000 steps)");
       return [o] {
         const auto files = expand_inputs(o->cad);
@@ -149,7 +159,7 @@ shapekit::Command cmd(
         for (int i = 0; i < static_cast<int>(files.size()); ++i) {
           std::string line;
           try {
-            const auto j = convert_one(files[i], t, d, o->reference, o->out);
+            const auto j = convert_one(files[i], t, d, o->reference ? "softras-reference" : o->schedule, o->out);
             char buf[256];
             std::snprintf(buf, sizeof buf, "ok  %s: train IoU %.4f, loss %.4f, %d steps, %.1f s (%.1f s CPU), %d flipped, %d self-intersections",
                           files[i].stem().string().c_str(), j["quality"]["train_iou"].get<double>(),

@@ -5,6 +5,7 @@
 #include <ctime>
 #include <cmath>
 #include <numeric>
+#include <optional>
 #include <random>
 #include <string>
 
@@ -13,6 +14,8 @@
 
 #include "libshape/core/error.h"
 #include "libshape/deform/mesh_regularizers.h"
+#include "libshape/deform/surface_attraction.h"
+#include "libshape/eval/outer_surface.h"
 #include "libshape/mesh/mesh_info.h"
 #include "libshape/render/camera.h"
 #include "libshape/render/neg_iou_loss.h"
@@ -32,7 +35,11 @@ void check_options(const DeformOptions& o) {
                   std::to_string(s.sigma) + ", iterations " + std::to_string(s.iterations) + ")");
   if (!(o.lr > 0 && std::isfinite(o.lr)) || !(o.beta1 >= 0 && o.beta1 < 1) || !(o.beta2 >= 0 && o.beta2 < 1))
     throw Error("deform: bad Adam parameters");
-  if (!(o.laplacian_weight >= 0) || !(o.flatten_weight >= 0)) throw Error("deform: regularizer weights must be ≥ 0");
+  if (!(o.laplacian_weight >= 0) || !(o.flatten_weight >= 0) || !(o.surface_weight >= 0))
+    throw Error("deform: loss weights must be ≥ 0");
+  if (o.surface_weight > 0 && (!(o.surface_epsilon > 0) || o.surface_views < 1 || o.surface_resolution < 4 ||
+                               o.surface_resolution > 4096))
+    throw Error("deform: bad surface term (epsilon must be > 0, views ≥ 1, resolution in [4, 4096])");
   if (!(o.stage_end_lr > 0 && o.stage_end_lr <= 1)) throw Error("deform: stage_end_lr must be in (0, 1]");
   if (!(o.init_fill > 0 && o.init_fill < 1)) throw Error("deform: init_fill must be in (0, 1)");
 }
@@ -117,6 +124,7 @@ DeformOptions reference_deform_options() {
   o.stages = {{64, 1e-4, 2000}};
   o.init = DeformInit::Template;
   o.stage_end_lr = 1.0;
+  o.surface_weight = 0.0;
   return o;
 }
 
@@ -156,6 +164,15 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
       par.sign(i, k) = V0(i, k) < 0 ? -1.0 : 1.0;
     }
   const MeshRegularizers reg(static_cast<int>(n), templF);
+  std::optional<SurfaceAttraction> surface;
+  if (o.surface_weight > 0) {
+    // Only face visibility is needed; the few candidate samples outer_surface draws are not used.
+    const OuterSurface outer = outer_surface(
+        cadN, cadF, sphere_cameras(o.surface_views, o.camera_distance, o.viewing_angle_deg, 0.5),
+        o.surface_resolution, 64, o.seed, 0.0);
+    surface.emplace(cadN, cadF, outer.face_seen, o.surface_epsilon);
+    r.surface_faces = static_cast<int>(std::count(outer.face_seen.begin(), outer.face_seen.end(), true));
+  }
   const std::vector<Camera> cams = sphere_cameras(o.views, o.camera_distance, o.viewing_angle_deg, o.view_phase);
 
   Eigen::MatrixXd displace = Eigen::MatrixXd::Zero(n, 3), centre = Eigen::MatrixXd::Zero(1, 3);
@@ -202,8 +219,10 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
       for (size_t c = 0; c < chosen.size(); ++c) gradV += view_grad[c], iou_loss += view_loss[c] * w;
       r.laplacian_loss = reg.laplacian(V, o.laplacian_weight, &gradV);
       r.flatten_loss = reg.flatten(V, o.flatten_weight, &gradV);
+      if (surface) r.surface_loss = surface->value(V, o.surface_weight, &gradV);
       r.iou_loss = iou_loss;
-      r.total_loss = iou_loss + o.laplacian_weight * r.laplacian_loss + o.flatten_weight * r.flatten_loss;
+      r.total_loss = iou_loss + o.laplacian_weight * r.laplacian_loss + o.flatten_weight * r.flatten_loss +
+                     o.surface_weight * r.surface_loss;
       if (!std::isfinite(r.total_loss) || !gradV.allFinite())
         throw Error("deform: optimization diverged (loss " + std::to_string(r.total_loss) + ") at step " +
                     std::to_string(r.iterations));

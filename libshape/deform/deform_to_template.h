@@ -48,6 +48,13 @@ struct DeformOptions {
   std::vector<DeformStage> stages = {{32, 1e-4, 150}, {64, 2.5e-5, 150}, {128, 3e-6, 50}, {256, 1e-6, 50}};
   double laplacian_weight = 0.03;
   double flatten_weight = 0.0003;
+  // 3D term (deform/surface_attraction.h): vertices pulled onto the CAD's outer surface, the faces some of
+  // surface_views cameras (sphere_cameras at the training distance and angle, phase 0.5) see at
+  // surface_resolution². Weight 0: silhouettes only, as SoftRas. ε in normalized units (longest side 1).
+  double surface_weight = 0.0;
+  double surface_epsilon = 0.002;
+  int surface_views = 100;
+  int surface_resolution = 512;
   double lr = 0.01, beta1 = 0.5, beta2 = 0.99;  // Adam, as SoftRas
   double stage_end_lr = 0.1;            // within each stage lr decays (cosine) to lr · stage_end_lr; 1: constant
   DeformInit init = DeformInit::BoundingEllipsoid;
@@ -66,7 +73,8 @@ struct DeformResult {
   Eigen::MatrixXi F;                    // the template's faces
   Eigen::Vector3d center = Eigen::Vector3d::Zero();  // normalized = (cad − center) · scale
   double scale = 1.0;
-  double iou_loss = 0, laplacian_loss = 0, flatten_loss = 0, total_loss = 0;  // at the last step
+  double iou_loss = 0, laplacian_loss = 0, flatten_loss = 0, surface_loss = 0, total_loss = 0;  // last step
+  int surface_faces = 0;                // CAD faces the 3D term attracts to (0 when it is off)
   double train_iou = 0;                 // mean hard-silhouette IoU over the training views at the last
                                         // stage's resolution, after the last step
   int iterations = 0;                   // Adam steps taken

@@ -12,6 +12,7 @@
 #include "libshape/cluster/mesh_set.h"
 #include "libshape/core/error.h"
 #include "libshape/deform/deform_options_json.h"
+#include "libshape/deform/deform_preset.h"
 #include "libshape/eval/evaluate_set.h"
 #include "libshape/io/atomic_write.h"
 #include "libshape/io/car_models.h"
@@ -98,32 +99,6 @@ std::string iso_time_utc() {
 }
 
 }  // namespace
-
-DeformOptions deform_preset(const std::string& text) {
-  if (text == "default") return DeformOptions();
-  if (text == "reference") return reference_deform_options();
-  DeformOptions o;
-  if (text == "quick") {
-    o.views = 12;
-    o.stages = {{32, 4e-4, 60}, {64, 1e-4, 40}};
-    return o;
-  }
-  o.stages.clear();
-  std::stringstream list(text);
-  std::string item;
-  while (std::getline(list, item, ',')) {
-    DeformStage s;
-    char c1 = 0, c2 = 0;
-    std::stringstream one(item);
-    if (!(one >> s.resolution >> c1 >> s.sigma >> c2 >> s.iterations) || c1 != ':' || c2 != ':' || !one.eof() ||
-        s.resolution < 1 || !(s.sigma > 0) || s.iterations < 0)
-      throw Error("schedule '" + text + "': expected quick, default, reference or RES:SIGMA:ITERS[,...]");
-    o.stages.push_back(s);
-  }
-  if (o.stages.empty() || text.back() == ',')
-    throw Error("schedule '" + text + "': expected quick, default, reference or RES:SIGMA:ITERS[,...]");
-  return o;
-}
 
 EvalOptions eval_preset(const std::string& text) {
   EvalOptions o;

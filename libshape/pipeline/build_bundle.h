@@ -29,6 +29,7 @@
 #include <nlohmann/json.hpp>
 
 #include "libshape/cluster/clustering.h"
+#include "libshape/deform/deform_preset.h"
 #include "libshape/deform/deform_to_template.h"
 #include "libshape/eval/evaluate_conversion.h"
 #include "libshape/landmarks/vote_landmarks.h"
@@ -64,11 +65,8 @@ struct BuildSummary {
 // on any step's error (naming the car where there is one). What finished before the error stays cached.
 BuildSummary build_bundle(const BuildOptions& options, ProgressLog& log);
 
-// Named presets of the conversion schedule and the evaluation (the demo on the synthetic set uses "quick").
-// Schedules: "quick", "default" (DeformOptions' defaults), "reference" (SoftRas's demo_deform), or explicit
-// stages "RES:SIGMA:ITERS[,RES:SIGMA:ITERS...]" on the default options. Evaluations: "quick", "default".
-// Throws shape::Error naming the text when it is neither.
-DeformOptions deform_preset(const std::string& text);
+// Named presets of the evaluation (the demo on the synthetic set uses "quick"): "quick", "default".
+// Conversion schedules: deform/deform_preset.h. Throws shape::Error naming the text when it is neither.
 EvalOptions eval_preset(const std::string& text);
 
 }  // namespace shape

@@ -43,6 +43,70 @@ Projection project(const Eigen::MatrixXd& V, const Camera& cam, bool with_jacobi
   return p;
 }
 
+// A face projected into normalized image coordinates, with what the per-pixel distance needs.
+struct ProjectedFace {
+  int idx[3];
+  double px[3], py[3], ex[3], ey[3], inv_len2[3], nscale[3];
+  bool degenerate;
+  int x0, x1, y0, y1;  // pixel range of the bounding box widened by the cut-off radius
+
+  // False when a vertex is behind the eye or the widened box misses the image.
+  bool setup(const Projection& P, int a, int b, int c, double r, int W, int H) {
+    idx[0] = a, idx[1] = b, idx[2] = c;
+    for (int k = 0; k < 3; ++k)
+      if (!P.in_front[static_cast<size_t>(idx[k])]) return false;
+    for (int k = 0; k < 3; ++k) px[k] = P.uv(idx[k], 0), py[k] = P.uv(idx[k], 1);
+    for (int k = 0; k < 3; ++k) {
+      const int k1 = (k + 1) % 3;
+      ex[k] = px[k1] - px[k];
+      ey[k] = py[k1] - py[k];
+      const double l2 = ex[k] * ex[k] + ey[k] * ey[k];
+      inv_len2[k] = l2 > 0 ? 1.0 / l2 : 0.0;
+    }
+    const double area2 = ex[0] * (py[2] - py[0]) - ey[0] * (px[2] - px[0]);
+    // Signed distance to edge line k, positive inside: s_k = (e_k × (p − p_k)) · sign(area) / |e_k|. A
+    // degenerate face has no inside; its pixels take the segment distances of all three edges.
+    degenerate = !(area2 != 0) || !std::isfinite(area2);
+    for (int k = 0; k < 3; ++k) nscale[k] = degenerate ? 0.0 : std::copysign(std::sqrt(inv_len2[k]), area2);
+    const double umin = std::min({px[0], px[1], px[2]}) - r, umax = std::max({px[0], px[1], px[2]}) + r;
+    const double vmin = std::min({py[0], py[1], py[2]}) - r, vmax = std::max({py[0], py[1], py[2]}) + r;
+    // Pixel x has centre u = (2x + 1)/W − 1; row y has v = 1 − (2y + 1)/H.
+    x0 = std::max(0, static_cast<int>(std::ceil(((umin + 1) * W - 1) * 0.5)));
+    x1 = std::min(W - 1, static_cast<int>(std::floor(((umax + 1) * W - 1) * 0.5)));
+    y0 = std::max(0, static_cast<int>(std::ceil(((1 - vmax) * H - 1) * 0.5)));
+    y1 = std::min(H - 1, static_cast<int>(std::floor(((1 - vmin) * H - 1) * 0.5)));
+    return x0 <= x1 && y0 <= y1;
+  }
+
+  // Signed distance s_k of the pixel centre (u, v) to edge line k, positive inside (0 when degenerate).
+  double signed_distance(int k, double u, double v) const {
+    return (ex[k] * (v - py[k]) - ey[k] * (u - px[k])) * nscale[k];
+  }
+
+  // Calls visit(pixel, u, v) for the pixels of the box whose centre has every s_k ≥ margin: the triangle
+  // grown (margin < 0) or shrunk (margin > 0) by |margin|. Each row's span is solved for, as the s_k are
+  // linear along it, so no pixel outside is touched.
+  template <class Visit>
+  void for_each_pixel(int W, int H, double margin, Visit&& visit) const {
+    for (int y = y0; y <= y1; ++y) {
+      const double v = 1.0 - (2.0 * y + 1.0) / H;
+      double lo = -INFINITY, hi = INFINITY;  // in u; s_k(u) = a u + b
+      bool empty = false;
+      for (int k = 0; k < 3; ++k) {
+        const double a = -ey[k] * nscale[k], b = (ex[k] * (v - py[k]) + ey[k] * px[k]) * nscale[k];
+        if (a > 0) lo = std::max(lo, (margin - b) / a);
+        else if (a < 0) hi = std::min(hi, (margin - b) / a);
+        else empty |= b < margin;
+      }
+      if (empty || !(lo <= hi)) continue;
+      // Pixel x has centre u = (2x + 1)/W − 1.
+      const int xa = std::max(x0, lo > -2 ? static_cast<int>(std::ceil(((lo + 1) * W - 1) * 0.5)) : x0);
+      const int xb = std::min(x1, hi < 2 ? static_cast<int>(std::floor(((hi + 1) * W - 1) * 0.5)) : x1);
+      for (int x = xa; x <= xb; ++x) visit(y * W + x, (2.0 * x + 1.0) / W - 1.0, v);
+    }
+  }
+};
+
 void check_inputs(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const SoftRasterSettings& s) {
   if (s.width < 1 || s.height < 1) throw Error("soft_rasterize: image size must be positive");
   if (!(s.sigma > 0)) throw Error("soft_rasterize: sigma must be positive, got " + std::to_string(s.sigma));
@@ -71,81 +135,53 @@ void soft_rasterize(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Ca
   out.height = s.height;
   const int W = s.width, H = s.height;
   const size_t npix = static_cast<size_t>(W) * H;
+  const double cull_d2 = s.sigma * std::log((1.0 - s.cull_eps) / s.cull_eps);
+  const double r = std::sqrt(cull_d2), inv_sigma = 1.0 / s.sigma, log_eps = std::log(s.cull_eps);
+
   // log(1 − D) = −max(x, 0) − log(1 + e^−|x|): the first terms are summed, the second multiplied per pixel
   // (factors in (1, 2]) and logged once, folding the product into the sum before it could overflow.
   out.log_transmittance.assign(npix, 0.0);
-  out.alpha.assign(npix, 1.0);  // the running product Π(1 + e^−|x|) until the end
+  std::vector<double>& prods = out.alpha;  // the running product Π(1 + e^−|x|) until the end
+  prods.assign(npix, 1.0);
   out.pairs.clear();
-  const double cull_d2 = s.sigma * std::log((1.0 - s.cull_eps) / s.cull_eps);
-  const double r = std::sqrt(cull_d2), inv_sigma = 1.0 / s.sigma;
-
   for (Eigen::Index f = 0; f < F.rows(); ++f) {
-    const int idx[3] = {F(f, 0), F(f, 1), F(f, 2)};
-    if (!P.in_front[idx[0]] || !P.in_front[idx[1]] || !P.in_front[idx[2]]) continue;
-    double px[3], py[3], ex[3], ey[3], inv_len2[3];
-    for (int k = 0; k < 3; ++k) px[k] = P.uv(idx[k], 0), py[k] = P.uv(idx[k], 1);
-    for (int k = 0; k < 3; ++k) {
-      const int k1 = (k + 1) % 3;
-      ex[k] = px[k1] - px[k];
-      ey[k] = py[k1] - py[k];
-      const double l2 = ex[k] * ex[k] + ey[k] * ey[k];
-      inv_len2[k] = l2 > 0 ? 1.0 / l2 : 0.0;
-    }
-    const double area2 = ex[0] * (py[2] - py[0]) - ey[0] * (px[2] - px[0]);
-    // Signed distance to edge line k, positive inside: s_k = (e_k × (p − p_k)) · sign(area) / |e_k|. A
-    // degenerate face has no inside; its pixels take the segment distances of all three edges.
-    const bool degenerate = !(area2 != 0) || !std::isfinite(area2);
-    double nscale[3];
-    for (int k = 0; k < 3; ++k) nscale[k] = degenerate ? 0.0 : std::copysign(std::sqrt(inv_len2[k]), area2);
-
-    const double umin = std::min({px[0], px[1], px[2]}) - r, umax = std::max({px[0], px[1], px[2]}) + r;
-    const double vmin = std::min({py[0], py[1], py[2]}) - r, vmax = std::max({py[0], py[1], py[2]}) + r;
-    // Pixel x has centre u = (2x + 1)/W − 1; row y has v = 1 − (2y + 1)/H.
-    const int x0 = std::max(0, static_cast<int>(std::ceil(((umin + 1) * W - 1) * 0.5)));
-    const int x1 = std::min(W - 1, static_cast<int>(std::floor(((umax + 1) * W - 1) * 0.5)));
-    const int y0 = std::max(0, static_cast<int>(std::ceil(((1 - vmax) * H - 1) * 0.5)));
-    const int y1 = std::min(H - 1, static_cast<int>(std::floor(((1 - vmin) * H - 1) * 0.5)));
-    for (int y = y0; y <= y1; ++y) {
-      const double v = 1.0 - (2.0 * y + 1.0) / H;
-      for (int x = x0; x <= x1; ++x) {
-        const double u = (2.0 * x + 1.0) / W - 1.0;
-        double sd[3];
-        bool inside = !degenerate, far = false;
-        for (int k = 0; k < 3; ++k) {
-          sd[k] = (ex[k] * (v - py[k]) - ey[k] * (u - px[k])) * nscale[k];
-          inside &= sd[k] >= 0;
-          far |= sd[k] < -r;  // the face lies in the half-plane s_k ≥ 0: farther than r
-        }
-        if (far) continue;
-        // Nearest boundary point: inside, the foot on the nearest edge line (it lies on that segment);
-        // outside, on a segment whose half-plane the pixel violates.
-        double best = INFINITY, bt = 0, brx = 0, bry = 0;
-        int bk = 0;
-        for (int k = 0; k < 3; ++k) {
-          if (!degenerate && !inside && sd[k] >= 0) continue;
-          const double qx = u - px[k], qy = v - py[k];
-          double t = (qx * ex[k] + qy * ey[k]) * inv_len2[k];
-          if (!inside) t = std::clamp(t, 0.0, 1.0);
-          const double rx = qx - t * ex[k], ry = qy - t * ey[k];
-          const double d2 = inside ? sd[k] * sd[k] : rx * rx + ry * ry;
-          if (d2 < best) best = d2, bt = t, brx = rx, bry = ry, bk = k;
-        }
-        if (!inside && best > cull_d2) continue;
-        const double xs = (inside ? best : -best) * inv_sigma;
-        const double e = std::exp(-std::abs(xs));
-        const int pixel = y * W + x;
-        double& prod = out.alpha[static_cast<size_t>(pixel)];
-        out.log_transmittance[static_cast<size_t>(pixel)] -= std::max(xs, 0.0);
-        prod *= 1.0 + e;
-        if (prod > 1e300) out.log_transmittance[static_cast<size_t>(pixel)] -= std::log(prod), prod = 1.0;
-        out.pairs.push_back(SoftPair{pixel, idx[bk], idx[(bk + 1) % 3], xs >= 0 ? 1.0 / (1.0 + e) : e / (1.0 + e),
-                                     inside ? inv_sigma : -inv_sigma, bt, brx, bry});
+    ProjectedFace pf;
+    if (!pf.setup(P, F(f, 0), F(f, 1), F(f, 2), r, W, H)) continue;
+    pf.for_each_pixel(W, H, -r, [&](int pixel, double u, double v) {
+      double sd[3];
+      bool inside = !pf.degenerate, deep = !pf.degenerate;
+      for (int k = 0; k < 3; ++k) sd[k] = pf.signed_distance(k, u, v), inside &= sd[k] >= 0, deep &= sd[k] > r;
+      if (deep) {  // D > 1 − cull_eps, clamped there: no gradient, no pair
+        out.log_transmittance[static_cast<size_t>(pixel)] += log_eps;
+        return;
       }
-    }
+      // Nearest boundary point: inside, the foot on the nearest edge line (it lies on that segment);
+      // outside, on a segment whose half-plane the pixel violates.
+      double best = INFINITY, bt = 0, brx = 0, bry = 0;
+      int bk = 0;
+      for (int k = 0; k < 3; ++k) {
+        if (!pf.degenerate && !inside && sd[k] >= 0) continue;
+        const double qx = u - pf.px[k], qy = v - pf.py[k];
+        double t = (qx * pf.ex[k] + qy * pf.ey[k]) * pf.inv_len2[k];
+        if (!inside) t = std::clamp(t, 0.0, 1.0);
+        const double rx = qx - t * pf.ex[k], ry = qy - t * pf.ey[k];
+        const double d2 = inside ? sd[k] * sd[k] : rx * rx + ry * ry;
+        if (d2 < best) best = d2, bt = t, brx = rx, bry = ry, bk = k;
+      }
+      if (!inside && best > cull_d2) return;
+      const double xs = (inside ? best : -best) * inv_sigma;
+      const double e = std::exp(-std::abs(xs));
+      double& prod = prods[static_cast<size_t>(pixel)];
+      out.log_transmittance[static_cast<size_t>(pixel)] -= std::max(xs, 0.0);
+      prod *= 1.0 + e;
+      if (prod > 1e300) out.log_transmittance[static_cast<size_t>(pixel)] -= std::log(prod), prod = 1.0;
+      out.pairs.push_back(SoftPair{pixel, pf.idx[bk], pf.idx[(bk + 1) % 3], xs >= 0 ? 1.0 / (1.0 + e) : e / (1.0 + e),
+                                   inside ? inv_sigma : -inv_sigma, bt, brx, bry});
+    });
   }
   for (size_t i = 0; i < npix; ++i) {
-    if (out.alpha[i] != 1.0) out.log_transmittance[i] -= std::log(out.alpha[i]);
-    out.alpha[i] = -std::expm1(out.log_transmittance[i]);
+    if (prods[i] != 1.0) out.log_transmittance[i] -= std::log(prods[i]);
+    out.alpha[i] = out.log_transmittance[i] == 0 ? 0.0 : -std::expm1(out.log_transmittance[i]);
   }
 }
 

@@ -7,9 +7,11 @@
 //
 // The product is accumulated in log space, log(1 − A_i) = −Σ_j softplus(δ d²/σ), so faces that saturate
 // (D ≈ 1 deep inside) neither underflow the forward pass nor make the backward pass divide by ~0:
-// ∂A_i/∂x_ij = (1 − A_i) · D_ij with x_ij = δ d²/σ, no quotient. Outside pixels where D_ij < cull_eps, i.e.
-// d² > σ·ln((1 − cull_eps)/cull_eps), are skipped, so the cost follows the pixels near covered area rather
-// than pixels × faces.
+// ∂A_i/∂x_ij = (1 − A_i) · D_ij with x_ij = δ d²/σ, no quotient. Where d² > σ·ln((1 − cull_eps)/cull_eps)
+// the pair is cut: outside pixels that far from a face skip it (D < cull_eps taken as 0), inside pixels that
+// deep take D = 1 − cull_eps with zero gradient (D > 1 − cull_eps clamped), without the nearest-edge search or a stored
+// pair; so the cost follows the pixels near the projected edges rather than pixels × faces. The backward
+// pass is the exact gradient of this clamped forward pass.
 #include <vector>
 
 #include <Eigen/Core>

@@ -1,0 +1,38 @@
+#pragma once
+// A 3D term of the conversion: it pulls the deforming template's vertices onto the CAD's outer surface.
+// Silhouettes constrain only the visual hull, so where the car is concave (wheel arches, the gaps between
+// bumper and body, the windscreen's recess) a silhouette-only fit spans the hollow; this term draws those
+// vertices into it, which the surface-distance evaluation measures (eval/evaluate_conversion.h, accuracy).
+//
+// E = mean over vertices i of ρ(d_i), d_i the distance from vertex i to the nearest target triangle and
+// ρ(d) = sqrt(d² + ε²) − ε (pseudo-Huber: quadratic below ε, so no jitter at the surface, linear above, so
+// vertices the silhouettes hold away from the target, e.g. across a thin antenna, pull with bounded force).
+// dE/dv_i = (v_i − p_i) / (n · sqrt(d_i² + ε²)), p_i the nearest point (the gradient of the distance to a
+// fixed set, wherever the nearest point is unique).
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "libshape/mesh/closest_point_tree.h"
+
+namespace shape {
+
+class SurfaceAttraction {
+ public:
+  // Target: the faces of (V, F) with use_face[f] true (all when empty); epsilon in the units of V.
+  // Throws shape::Error as ClosestPointTree, or when epsilon is not positive.
+  SurfaceAttraction(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const std::vector<bool>& use_face,
+                    double epsilon);
+
+  // Returns E for the vertices X (n×3) and ADDS weight · dE/dX to grad (n×3) when grad is not null.
+  // Remembers each vertex's nearest point as the next call's search hint (the answer does not depend on
+  // it), so it is not const; runs over the vertices in parallel unless called inside a parallel region.
+  double value(const Eigen::MatrixXd& X, double weight = 1.0, Eigen::MatrixXd* grad = nullptr);
+
+ private:
+  ClosestPointTree tree_;
+  double epsilon_;
+  Eigen::MatrixXd hint_;  // n×3, empty before the first call
+};
+
+}  // namespace shape

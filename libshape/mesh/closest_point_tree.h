@@ -1,0 +1,38 @@
+#pragma once
+// Nearest points on a fixed triangle mesh or soup (CGAL's AABB tree, exact point-to-triangle queries), for
+// the evaluation's surface distances (eval/point_mesh_distance.h) and the conversion's 3D surface term
+// (deform/surface_attraction.h). Built once; queries are read-only and may run concurrently.
+#include <memory>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace shape {
+
+class ClosestPointTree {
+ public:
+  // Indexes the triangles of (V, F), only those with use_face[f] true when use_face is non-empty. Zero-area
+  // faces are skipped: they add no surface and CGAL's point-to-triangle distance needs a proper triangle.
+  // `what` names the caller in error messages.
+  // Throws shape::Error when V or F does not have 3 columns, an index is out of range, use_face is neither
+  // empty nor of size F.rows(), or no face of positive area remains.
+  ClosestPointTree(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const std::vector<bool>& use_face = {},
+                   const char* what = "closest point tree");
+  ~ClosestPointTree();
+  ClosestPointTree(ClosestPointTree&&) noexcept;
+  ClosestPointTree& operator=(ClosestPointTree&&) noexcept;
+
+  // The point of the indexed surface nearest to q.
+  Eigen::Vector3d closest_point(const Eigen::Vector3d& q) const;
+  // The same, starting the search from `hint` (any point; the previous answer for a slowly moving query
+  // makes the search cheaper). The answer does not depend on the hint.
+  Eigen::Vector3d closest_point(const Eigen::Vector3d& q, const Eigen::Vector3d& hint) const;
+  double distance(const Eigen::Vector3d& q) const;
+  int triangles() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace shape
