@@ -1,8 +1,11 @@
-// Soft rasterizer cost: forward + backward of the 2700-face default template at 64×64, one view, σ = 1e-4
-// (SoftRas's demo_deform setting), the inner loop of every deformation step. The template is stretched to
-// a car's proportions in the unit box and seen from a generic view.
+// Soft rasterizer cost: forward + backward of the 2700-face default template, one view, the inner loop of
+// every deformation step. The template is stretched to a car's proportions in the unit box and seen from a
+// generic view. soft_forward_backward: 64×64 at σ = 1e-4 (SoftRas's demo_deform setting), σ scaled with
+// the pixel area at the other sizes; default_schedule_stage: each stage (resolution, σ) of the default
+// conversion schedule, DeformOptions().stages.
 #include <benchmark/benchmark.h>
 
+#include "libshape/deform/deform_to_template.h"
 #include "libshape/render/camera.h"
 #include "libshape/render/neg_iou_loss.h"
 #include "libshape/render/soft_rasterize.h"
@@ -10,16 +13,15 @@
 
 namespace {
 
-void soft_forward_backward(benchmark::State& state) {
+void run_forward_backward(benchmark::State& state, int res, double sigma) {
   Eigen::MatrixXd V;
   Eigen::MatrixXi F;
   shape::load_template("", V, F);
   V.col(0) *= 0.2;
   V.col(1) *= 0.15;
   V.col(2) *= 0.5;
-  const int res = static_cast<int>(state.range(0));
   const auto cam = shape::look_at_camera(2.732, 30, 45, 15.0);
-  const shape::SoftRasterSettings s{res, res, 1e-4 * (64.0 / res) * (64.0 / res), 1e-4};
+  const shape::SoftRasterSettings s{res, res, sigma, 1e-4};
   const std::vector<double> target(static_cast<size_t>(res) * res, 0.5);
   Eigen::MatrixXd g(V.rows(), 3);
   shape::SoftSilhouette sil;
@@ -33,6 +35,18 @@ void soft_forward_backward(benchmark::State& state) {
     state.counters["pairs"] = static_cast<double>(sil.pairs.size());
   }
 }
+
+void soft_forward_backward(benchmark::State& state) {
+  const int res = static_cast<int>(state.range(0));
+  run_forward_backward(state, res, 1e-4 * (64.0 / res) * (64.0 / res));
+}
 BENCHMARK(soft_forward_backward)->Arg(64)->Arg(32)->Arg(128)->Unit(benchmark::kMicrosecond);
+
+void default_schedule_stage(benchmark::State& state) {
+  const shape::DeformStage stage = shape::DeformOptions().stages.at(static_cast<size_t>(state.range(0)));
+  state.SetLabel(std::to_string(stage.resolution) + "px sigma " + std::to_string(stage.sigma));
+  run_forward_backward(state, stage.resolution, stage.sigma);
+}
+BENCHMARK(default_schedule_stage)->DenseRange(0, 3)->Unit(benchmark::kMicrosecond);
 
 }  // namespace

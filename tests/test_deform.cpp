@@ -9,6 +9,8 @@
 #include "libshape/core/error.h"
 #include "libshape/deform/deform_to_template.h"
 #include "libshape/deform/mesh_regularizers.h"
+#include "libshape/deform/surface_attraction.h"
+#include "libshape/eval/point_mesh_distance.h"
 #include "libshape/io/read_mesh.h"
 #include "libshape/mesh/mesh_info.h"
 #include "libshape/template/load_template.h"
@@ -63,6 +65,69 @@ TEST(MeshRegularizers, GradientsMatchFiniteDifferences) {
   shape::make_spherified_cube(15, V, F);
   const shape::MeshRegularizers fine(static_cast<int>(V.rows()), F);
   EXPECT_LT(fine.flatten(V) / 4050.0, 1e-3);
+}
+
+TEST(SurfaceAttraction, GradientMatchesFiniteDifferences) {
+  // Outside a convex target the distance is smooth, so central differences apply.
+  Eigen::MatrixXd T, X;
+  Eigen::MatrixXi TF, XF;
+  shape::make_spherified_cube(4, T, TF);
+  shape::make_spherified_cube(2, X, XF);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> scale(1.05, 1.6);
+  for (int i = 0; i < X.rows(); ++i) X.row(i) *= scale(rng);
+  const double eps = 0.05;
+  shape::SurfaceAttraction term(T, TF, {}, eps);
+  Eigen::MatrixXd g = Eigen::MatrixXd::Zero(X.rows(), 3), fd(X.rows(), 3);
+  const double e = term.value(X, 2.0, &g);
+  EXPECT_GT(e, 0.0);
+  const double h = 1e-6;
+  for (int i = 0; i < X.rows(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      Eigen::MatrixXd P = X, M = X;
+      P(i, k) += h;
+      M(i, k) -= h;
+      fd(i, k) = 2.0 * (term.value(P) - term.value(M)) / (2 * h);
+    }
+  EXPECT_LT((g - fd).norm() / fd.norm(), 1e-6);
+  // Vertices on the target cost nothing and feel no pull.
+  Eigen::MatrixXd g0 = Eigen::MatrixXd::Zero(T.rows(), 3);
+  EXPECT_NEAR(term.value(T, 1.0, &g0), 0.0, 1e-12);
+  EXPECT_LT(g0.norm(), 1e-9);
+  EXPECT_THROW(shape::SurfaceAttraction(T, TF, {}, 0.0), shape::Error);
+  Eigen::MatrixXd wrong = Eigen::MatrixXd::Zero(2, 3);
+  EXPECT_THROW(term.value(X, 1.0, &wrong), shape::Error);
+}
+
+TEST(DeformToTemplate, SurfaceTermFillsAHollowNoSilhouetteSees) {
+  // A 4 × 2 × 2 box with a pit 2 × 1.2 wide and 1 deep in its top: every view's silhouette is the box's,
+  // so silhouettes alone span the pit's opening; the 3D term draws the surface into it.
+  Eigen::MatrixXd V(16, 3);
+  V << -2, -1, -1, 2, -1, -1, 2, -1, 1, -2, -1, 1,  // bottom corners
+      -2, 1, -1, 2, 1, -1, 2, 1, 1, -2, 1, 1,        // top corners
+      -1, 1, -0.6, 1, 1, -0.6, 1, 1, 0.6, -1, 1, 0.6,  // the pit's rim
+      -1, 0, -0.6, 1, 0, -0.6, 1, 0, 0.6, -1, 0, 0.6;  // its floor
+  std::vector<Eigen::Vector3i> tris;
+  const auto quad = [&](int a, int b, int c, int d) { tris.push_back({a, b, c}), tris.push_back({a, c, d}); };
+  quad(0, 1, 2, 3), quad(0, 1, 5, 4), quad(1, 2, 6, 5), quad(2, 3, 7, 6), quad(3, 0, 4, 7);  // bottom, sides
+  quad(4, 5, 9, 8), quad(5, 6, 10, 9), quad(6, 7, 11, 10), quad(7, 4, 8, 11);                 // top frame
+  quad(8, 9, 13, 12), quad(9, 10, 14, 13), quad(10, 11, 15, 14), quad(11, 8, 12, 15);         // pit walls
+  quad(12, 13, 14, 15);                                                                         // pit floor
+  Eigen::MatrixXi F(static_cast<int>(tris.size()), 3);
+  for (size_t i = 0; i < tris.size(); ++i) F.row(static_cast<int>(i)) = tris[i].transpose();
+  Eigen::MatrixXd T;
+  Eigen::MatrixXi TF;
+  shape::load_template("", T, TF);
+  auto o = short_options();
+  double mean_distance[2];
+  for (int with = 0; with < 2; ++with) {
+    o.surface_weight = with ? 1.0 : 0.0;
+    const auto r = shape::deform_to_template(V, F, T, TF, o);
+    EXPECT_EQ(r.surface_faces > 0, with == 1);
+    EXPECT_TRUE(shape::mesh_info(r.V, r.F).closed);
+    mean_distance[with] = shape::point_mesh_distances(r.V, V, F).mean();
+  }
+  EXPECT_LT(mean_distance[1], 0.7 * mean_distance[0]) << mean_distance[0] << " → " << mean_distance[1];
 }
 
 TEST(DeformToTemplate, FitsABoxAndKeepsTheTopology) {
@@ -121,6 +186,12 @@ TEST(DeformToTemplate, RejectsBadInput) {
   EXPECT_THROW(shape::deform_to_template(V, F, T, TF.topRows(TF.rows() - 1), short_options()), shape::Error);
   auto o = short_options();
   o.stages.clear();
+  EXPECT_THROW(shape::deform_to_template(V, F, T, TF, o), shape::Error);
+  o = short_options();
+  o.surface_weight = -1;
+  EXPECT_THROW(shape::deform_to_template(V, F, T, TF, o), shape::Error);
+  o.surface_weight = 1;
+  o.surface_epsilon = 0;
   EXPECT_THROW(shape::deform_to_template(V, F, T, TF, o), shape::Error);
   for (double lr : {std::nan(""), -0.01, HUGE_VAL}) {
     o = short_options();

@@ -16,6 +16,7 @@
 #include "libshape/eval/sample_surface.h"
 #include "libshape/io/read_mesh.h"
 #include "libshape/io/write_mesh.h"
+#include "libshape/mesh/closest_point_tree.h"
 #include "libshape/template/spherified_cube.h"
 #include "test_support.h"
 
@@ -162,6 +163,25 @@ TEST(PointMeshDistance, KnownDistancesAndFaceSelection) {
   EXPECT_NEAR(d(2), std::sqrt(2.0), 1e-12);
   EXPECT_THROW(shape::point_mesh_distances(P, V, F, {false}), shape::Error);
   EXPECT_THROW(shape::point_mesh_distances(P, V, F, {true, true}), shape::Error);
+}
+
+TEST(ClosestPointTree, NearestPointsHintsAndErrors) {
+  MatrixXd V(4, 3);
+  V << 0, 0, 0, 1, 0, 0, 0, 1, 0, 5, 5, 5;
+  MatrixXi F(2, 3);
+  F << 0, 1, 2, 3, 3, 3;  // the second face has no area and is skipped
+  const shape::ClosestPointTree tree(V, F);
+  EXPECT_EQ(tree.triangles(), 1);
+  EXPECT_TRUE(tree.closest_point(Eigen::Vector3d(0.2, 0.3, 0.7)).isApprox(Eigen::Vector3d(0.2, 0.3, 0), 1e-12));
+  EXPECT_TRUE(tree.closest_point(Eigen::Vector3d(2, 2, 0)).isApprox(Eigen::Vector3d(0.5, 0.5, 0), 1e-12));
+  // The hint only starts the search.
+  for (const Eigen::Vector3d hint : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, 1, 0), Eigen::Vector3d(9, -9, 3)})
+    EXPECT_TRUE(tree.closest_point(Eigen::Vector3d(2, 2, 0), hint).isApprox(Eigen::Vector3d(0.5, 0.5, 0), 1e-12));
+  EXPECT_NEAR(tree.distance(Eigen::Vector3d(-1, 0, 0)), 1.0, 1e-12);
+  EXPECT_THROW(shape::ClosestPointTree(V, F, {false, true}), shape::Error);  // only the zero-area face left
+  MatrixXi bad(1, 3);
+  bad << 0, 1, 4;
+  EXPECT_THROW(shape::ClosestPointTree(V, bad), shape::Error);
 }
 
 // --- evaluate_conversion ---------------------------------------------------------------------------------

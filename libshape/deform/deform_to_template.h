@@ -36,8 +36,8 @@ enum class DeformInit {
 };
 
 struct DeformOptions {
-  int views = 24;                       // training views, sphere_cameras(views, distance, angle, view_phase)
-  int views_per_iteration = 0;          // random subset rendered per step (0: all views every step)
+  int views = 32;                       // training views, sphere_cameras(views, distance, angle, view_phase)
+  int views_per_iteration = 12;         // random subset rendered per step (0: all views every step)
   double camera_distance = 2.732;       // SoftRas's distance
   double viewing_angle_deg = 15.0;      // SoftRas demo_deform's half field of view
   double view_phase = 0.0;
@@ -51,7 +51,7 @@ struct DeformOptions {
   // 3D term (deform/surface_attraction.h): vertices pulled onto the CAD's outer surface, the faces some of
   // surface_views cameras (sphere_cameras at the training distance and angle, phase 0.5) see at
   // surface_resolution². Weight 0: silhouettes only, as SoftRas. ε in normalized units (longest side 1).
-  double surface_weight = 0.0;
+  double surface_weight = 1.0;
   double surface_epsilon = 0.002;
   int surface_views = 100;
   int surface_resolution = 512;
