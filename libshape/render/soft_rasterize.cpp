@@ -78,31 +78,22 @@ struct ProjectedFace {
     return x0 <= x1 && y0 <= y1;
   }
 
-  // Signed distance s_k of the pixel centre (u, v) to edge line k, positive inside (0 when degenerate).
-  double signed_distance(int k, double u, double v) const {
-    return (ex[k] * (v - py[k]) - ey[k] * (u - px[k])) * nscale[k];
-  }
-
-  // Calls visit(pixel, u, v) for the pixels of the box whose centre has every s_k ≥ margin: the triangle
-  // grown (margin < 0) or shrunk (margin > 0) by |margin|. Each row's span is solved for, as the s_k are
-  // linear along it, so no pixel outside is touched.
+  // Calls visit(pixel, u, v, sd) for each pixel of the box not farther than r from the face by the
+  // half-plane test; sd[k]: the signed distance of the pixel centre (u, v) to edge line k.
   template <class Visit>
-  void for_each_pixel(int W, int H, double margin, Visit&& visit) const {
+  void for_each_pixel(int W, int H, double r, Visit&& visit) const {
     for (int y = y0; y <= y1; ++y) {
       const double v = 1.0 - (2.0 * y + 1.0) / H;
-      double lo = -INFINITY, hi = INFINITY;  // in u; s_k(u) = a u + b
-      bool empty = false;
-      for (int k = 0; k < 3; ++k) {
-        const double a = -ey[k] * nscale[k], b = (ex[k] * (v - py[k]) + ey[k] * px[k]) * nscale[k];
-        if (a > 0) lo = std::max(lo, (margin - b) / a);
-        else if (a < 0) hi = std::min(hi, (margin - b) / a);
-        else empty |= b < margin;
+      for (int x = x0; x <= x1; ++x) {
+        const double u = (2.0 * x + 1.0) / W - 1.0;
+        double sd[3];
+        bool far = false;
+        for (int k = 0; k < 3; ++k) {
+          sd[k] = (ex[k] * (v - py[k]) - ey[k] * (u - px[k])) * nscale[k];
+          far |= sd[k] < -r;  // the face lies in the half-plane s_k ≥ 0: farther than r
+        }
+        if (!far) visit(y * W + x, u, v, sd);
       }
-      if (empty || !(lo <= hi)) continue;
-      // Pixel x has centre u = (2x + 1)/W − 1.
-      const int xa = std::max(x0, lo > -2 ? static_cast<int>(std::ceil(((lo + 1) * W - 1) * 0.5)) : x0);
-      const int xb = std::min(x1, hi < 2 ? static_cast<int>(std::floor(((hi + 1) * W - 1) * 0.5)) : x1);
-      for (int x = xa; x <= xb; ++x) visit(y * W + x, (2.0 * x + 1.0) / W - 1.0, v);
     }
   }
 };
@@ -147,10 +138,9 @@ void soft_rasterize(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Ca
   for (Eigen::Index f = 0; f < F.rows(); ++f) {
     ProjectedFace pf;
     if (!pf.setup(P, F(f, 0), F(f, 1), F(f, 2), r, W, H)) continue;
-    pf.for_each_pixel(W, H, -r, [&](int pixel, double u, double v) {
-      double sd[3];
+    pf.for_each_pixel(W, H, r, [&](int pixel, double u, double v, const double* sd) {
       bool inside = !pf.degenerate, deep = !pf.degenerate;
-      for (int k = 0; k < 3; ++k) sd[k] = pf.signed_distance(k, u, v), inside &= sd[k] >= 0, deep &= sd[k] > r;
+      for (int k = 0; k < 3; ++k) inside &= sd[k] >= 0, deep &= sd[k] > r;
       if (deep) {  // D > 1 − cull_eps, clamped there: no gradient, no pair
         out.log_transmittance[static_cast<size_t>(pixel)] += log_eps;
         return;
