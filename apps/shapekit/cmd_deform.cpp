@@ -96,8 +96,8 @@ struct Setup {
   Eigen::MatrixXi F;
 };
 
-nlohmann::json convert_one(const fs::path& file, const Setup& t, const shape::DeformOptions& d, const std::string& configuration,
-                           const fs::path& out_dir) {
+nlohmann::json convert_one(const fs::path& file, const Setup& t, const shape::DeformOptions& d,
+                           const std::string& configuration, const fs::path& out_dir) {
   Eigen::MatrixXd V;
   Eigen::MatrixXi F;
   shape::read_mesh(file, V, F);
