@@ -48,16 +48,10 @@ TEST(MeshRegularizers, GradientsMatchFiniteDifferences) {
     auto value = [&](const Eigen::MatrixXd& X, Eigen::MatrixXd* g) {
       return which == 0 ? reg.laplacian(X, 1.0, g) : reg.flatten(X, 1.0, g);
     };
-    Eigen::MatrixXd g = Eigen::MatrixXd::Zero(V.rows(), 3), fd(V.rows(), 3);
+    Eigen::MatrixXd g = Eigen::MatrixXd::Zero(V.rows(), 3);
     value(V, &g);
-    const double h = 1e-6;
-    for (int i = 0; i < V.rows(); ++i)
-      for (int k = 0; k < 3; ++k) {
-        Eigen::MatrixXd P = V, M = V;
-        P(i, k) += h;
-        M(i, k) -= h;
-        fd(i, k) = (value(P, nullptr) - value(M, nullptr)) / (2 * h);
-      }
+    const Eigen::MatrixXd fd =
+        shape::test::central_differences(V, [&](const Eigen::MatrixXd& X) { return value(X, nullptr); });
     ASSERT_GT(fd.norm(), 1e-6);
     EXPECT_LT((g - fd).norm() / fd.norm(), 1e-5) << (which == 0 ? "laplacian" : "flatten");
   }
@@ -78,17 +72,10 @@ TEST(SurfaceAttraction, GradientMatchesFiniteDifferences) {
   for (int i = 0; i < X.rows(); ++i) X.row(i) *= scale(rng);
   const double eps = 0.05;
   shape::SurfaceAttraction term(T, TF, {}, eps);
-  Eigen::MatrixXd g = Eigen::MatrixXd::Zero(X.rows(), 3), fd(X.rows(), 3);
-  const double e = term.value(X, 2.0, &g);
-  EXPECT_GT(e, 0.0);
-  const double h = 1e-6;
-  for (int i = 0; i < X.rows(); ++i)
-    for (int k = 0; k < 3; ++k) {
-      Eigen::MatrixXd P = X, M = X;
-      P(i, k) += h;
-      M(i, k) -= h;
-      fd(i, k) = 2.0 * (term.value(P) - term.value(M)) / (2 * h);
-    }
+  Eigen::MatrixXd g = Eigen::MatrixXd::Zero(X.rows(), 3);
+  EXPECT_GT(term.value(X, 2.0, &g), 0.0);
+  const Eigen::MatrixXd fd =
+      shape::test::central_differences(X, [&](const Eigen::MatrixXd& Y) { return 2.0 * term.value(Y); });
   EXPECT_LT((g - fd).norm() / fd.norm(), 1e-6);
   // Vertices on the target cost nothing and feel no pull.
   Eigen::MatrixXd g0 = Eigen::MatrixXd::Zero(T.rows(), 3);

@@ -11,6 +11,7 @@
 #include "libshape/render/rasterize_faces.h"
 #include "libshape/render/soft_rasterize.h"
 #include "libshape/template/spherified_cube.h"
+#include "test_support.h"
 
 namespace {
 
@@ -36,16 +37,8 @@ void check_gradient(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const sh
   Eigen::MatrixXd g = Eigen::MatrixXd::Zero(V.rows(), 3);
   shape::soft_rasterize_backward(V, cam, fwd, dA, g);
 
-  Eigen::MatrixXd fd(V.rows(), 3);
-  const double h = 1e-6;
-  for (int i = 0; i < V.rows(); ++i)
-    for (int k = 0; k < 3; ++k) {
-      Eigen::MatrixXd Vp = V, Vm = V;
-      Vp(i, k) += h;
-      Vm(i, k) -= h;
-      fd(i, k) = (loss(shape::soft_rasterize(Vp, F, cam, s).alpha, nullptr) -
-                  loss(shape::soft_rasterize(Vm, F, cam, s).alpha, nullptr)) / (2 * h);
-    }
+  const Eigen::MatrixXd fd = shape::test::central_differences(
+      V, [&](const Eigen::MatrixXd& X) { return loss(shape::soft_rasterize(X, F, cam, s).alpha, nullptr); });
   ASSERT_GT(fd.norm(), 1e-8) << "the loss does not depend on the vertices: a meaningless check";
   EXPECT_LT((g - fd).norm() / fd.norm(), 1e-3) << "analytic\n" << g << "\nfinite differences\n" << fd;
   EXPECT_LT((g - fd).cwiseAbs().maxCoeff() / fd.cwiseAbs().maxCoeff(), 1e-3);

@@ -1,11 +1,12 @@
 #pragma once
 // Helpers shared by the GoogleTest executables: where the shared data and the CLI are, temporary folders,
-// and running the CLI.
+// running the CLI, and finite differences for gradient checks.
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
 
+#include <Eigen/Core>
 #include <gtest/gtest.h>
 
 namespace shape::test {
@@ -50,6 +51,20 @@ struct RunResult {
 };
 
 // Runs `shapekit <args>` through the shell and captures its output.
+// Central differences of a scalar function f(X) over every entry of X (n×3 vertices), step h.
+template <class F>
+Eigen::MatrixXd central_differences(const Eigen::MatrixXd& X, F&& f, double h = 1e-6) {
+  Eigen::MatrixXd fd(X.rows(), X.cols());
+  for (Eigen::Index i = 0; i < X.rows(); ++i)
+    for (Eigen::Index k = 0; k < X.cols(); ++k) {
+      Eigen::MatrixXd P = X, M = X;
+      P(i, k) += h;
+      M(i, k) -= h;
+      fd(i, k) = (f(P) - f(M)) / (2 * h);
+    }
+  return fd;
+}
+
 inline RunResult run_cli(const std::string& args) {
   RunResult r;
   const std::string cmd = "'" + cli() + "' " + args + " 2>&1";

@@ -134,8 +134,8 @@ shapekit::Command cmd(
       app.add_option("--cad", o->cad, "CAD mesh files or folders of them (.json ApolloCar3D, .obj)")->required();
       app.add_option("--out", o->out, "output folder (<stem>.obj and <stem>.json per car)")->required();
       app.add_option("--template", o->templ, "template mesh (closed genus 0; default: the 1352-vertex cube sphere)");
-      app.add_option("--views", o->views, "training views (default 24; reference 120)");
-      app.add_option("--views-per-iter", o->views_per_iteration, "views rendered per step, 0 = all");
+      app.add_option("--views", o->views, "training views (default 32; reference 120)");
+      app.add_option("--views-per-iter", o->views_per_iteration, "views rendered per step (default 12; 0 = all)");
       app.add_option("--res", o->res, "final resolution (earlier stages scale with it)");
       app.add_option("--iters", o->iters, "total optimization steps, split over the stages");
       app.add_option("--threads", o->threads, "cars converted in parallel (default 2)")->check(CLI::Range(1, 256));
