@@ -37,7 +37,7 @@ enum class DeformInit {
 
 struct DeformOptions {
   int views = 32;                       // training views, sphere_cameras(views, distance, angle, view_phase)
-  int views_per_iteration = 12;         // random subset rendered per step (0: all views every step)
+  int views_per_iteration = 12;         // views per step, the next of a per-pass shuffled order (0: all)
   double camera_distance = 2.732;       // SoftRas's distance
   double viewing_angle_deg = 15.0;      // SoftRas demo_deform's half field of view
   double view_phase = 0.0;
@@ -59,7 +59,7 @@ struct DeformOptions {
   double stage_end_lr = 0.1;            // within each stage lr decays (cosine) to lr · stage_end_lr; 1: constant
   DeformInit init = DeformInit::BoundingEllipsoid;
   double init_fill = 0.9;               // BoundingEllipsoid: fraction of the half extents
-  double cull_eps = 1e-4;               // soft rasterizer: faces with D < cull_eps at a pixel are skipped
+  double cull_eps = 1e-4;               // soft rasterizer: D < cull_eps skipped, D > 1 − cull_eps clamped
   unsigned seed = 0;                    // drives the per-iteration view subsets
 };
 
