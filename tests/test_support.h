@@ -50,7 +50,6 @@ struct RunResult {
   std::string output;  // stdout and stderr together
 };
 
-// Runs `shapekit <args>` through the shell and captures its output.
 // Central differences of a scalar function f(X) over every entry of X (n×3 vertices), step h.
 template <class F>
 Eigen::MatrixXd central_differences(const Eigen::MatrixXd& X, F&& f, double h = 1e-6) {
@@ -65,6 +64,7 @@ Eigen::MatrixXd central_differences(const Eigen::MatrixXd& X, F&& f, double h = 
   return fd;
 }
 
+// Runs `shapekit <args>` through the shell and captures its output.
 inline RunResult run_cli(const std::string& args) {
   RunResult r;
   const std::string cmd = "'" + cli() + "' " + args + " 2>&1";

@@ -5,6 +5,7 @@
 
 #include "apps/shapekit/command.h"
 #include "libshape/core/error.h"
+#include "libshape/deform/deform_preset.h"
 #include "libshape/pipeline/build_bundle.h"
 
 namespace {

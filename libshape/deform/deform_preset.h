@@ -1,7 +1,8 @@
 #pragma once
 // Named conversion schedules, for the command line and the pipeline: "quick" (12 views, 32² then 64², 100
-// steps, the 3D term's outer surface from 24 views at 256²: smoke runs and the tests), "default" (DeformOptions' defaults), "reference" (SoftRas's demo_deform,
-// reference_deform_options), or explicit stages "RES:SIGMA:ITERS[,RES:SIGMA:ITERS...]" on the default options.
+// steps, the 3D term's outer surface from 24 views at 256²: smoke runs and the tests), "default"
+// (DeformOptions' defaults), "reference" (SoftRas's demo_deform, reference_deform_options), or explicit
+// stages "RES:SIGMA:ITERS[,RES:SIGMA:ITERS...]" on the default options.
 // Throws shape::Error naming the text when it is none of these.
 #include <string>
 

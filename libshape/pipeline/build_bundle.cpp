@@ -7,12 +7,10 @@
 #include <cmath>
 #include <ctime>
 #include <set>
-#include <sstream>
 
 #include "libshape/cluster/mesh_set.h"
 #include "libshape/core/error.h"
 #include "libshape/deform/deform_options_json.h"
-#include "libshape/deform/deform_preset.h"
 #include "libshape/eval/evaluate_set.h"
 #include "libshape/io/atomic_write.h"
 #include "libshape/io/car_models.h"

@@ -29,7 +29,6 @@
 #include <nlohmann/json.hpp>
 
 #include "libshape/cluster/clustering.h"
-#include "libshape/deform/deform_preset.h"
 #include "libshape/deform/deform_to_template.h"
 #include "libshape/eval/evaluate_conversion.h"
 #include "libshape/landmarks/vote_landmarks.h"
