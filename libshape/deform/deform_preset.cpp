@@ -1,5 +1,7 @@
 #include "libshape/deform/deform_preset.h"
 
+#include <algorithm>
+#include <cmath>
 #include <sstream>
 
 #include "libshape/core/error.h"
@@ -14,7 +16,7 @@ DeformOptions deform_preset(const std::string& text) {
     o.views = 12;
     o.stages = {{32, 4e-4, 60}, {64, 1e-4, 40}};
     // The 3D term's outer surface at the schedule's own coarseness: the default 100 views at 512² would
-    // cost as much as the 100 steps.
+    // cost about as much as the 100 steps (docs/pipeline.md, presets).
     o.surface_views = 24;
     o.surface_resolution = 256;
     o.repeat_below_iou = 0.0;  // a smoke run's cost stays fixed
@@ -35,6 +37,41 @@ DeformOptions deform_preset(const std::string& text) {
   if (o.stages.empty() || text.back() == ',')
     throw Error("schedule '" + text + "': expected quick, default, reference or RES:SIGMA:ITERS[,...]");
   return o;
+}
+
+DeformOptions rescale_schedule(const DeformOptions& options, int final_resolution, int total_iterations) {
+  if (final_resolution < 0)
+    throw Error("final resolution " + std::to_string(final_resolution) +
+                ": expected >= 0 (0: the schedule's)");
+  if (total_iterations < 0)
+    throw Error("total iterations " + std::to_string(total_iterations) +
+                ": expected >= 0 (0: the schedule's)");
+  DeformOptions d = options;
+  if (d.stages.empty()) throw Error("schedule has no stage to rescale");
+  if (final_resolution > 0) {
+    const double f = static_cast<double>(final_resolution) / d.stages.back().resolution;
+    for (auto& s : d.stages) {
+      const long r = std::max(4L, std::lround(s.resolution * f));
+      if (r > 4096)
+        throw Error("final resolution " + std::to_string(final_resolution) + ": a stage would render at " +
+                    std::to_string(r) + "², beyond 4096²");
+      s.resolution = static_cast<int>(r);
+      s.sigma /= f * f;
+    }
+  }
+  if (total_iterations > 0) {
+    long total = 0;
+    for (const auto& s : d.stages) total += s.iterations;
+    const size_t n = d.stages.size();
+    int left = total_iterations;
+    for (size_t i = 0; i < n; ++i) {
+      const double share = total > 0 ? static_cast<double>(d.stages[i].iterations) / total : 1.0 / n;
+      const int steps = i + 1 == n ? left : static_cast<int>(std::lround(total_iterations * share));
+      d.stages[i].iterations = std::min(steps, left);
+      left -= d.stages[i].iterations;
+    }
+  }
+  return d;
 }
 
 }  // namespace shape

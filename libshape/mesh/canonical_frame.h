@@ -94,8 +94,11 @@ struct CanonicalFrame {
   bool identity_rotation() const { return rotation == Eigen::Matrix3d::Identity(); }
 };
 
-nlohmann::json to_json(const CanonicalFrame& frame);
-// Throws shape::Error naming `what` on a missing or malformed field, or a rotation that is not orthonormal.
+// The record's JSON form (keys: the field names, and "convention", the formula in words). from_json throws
+// shape::Error on a missing or malformed field, or a rotation that is not orthonormal.
+void to_json(nlohmann::json& j, const CanonicalFrame& frame);
+void from_json(const nlohmann::json& j, CanonicalFrame& frame);
+// from_json, its error naming `what` (the file).
 CanonicalFrame canonical_frame_from_json(const nlohmann::json& j, const std::string& what);
 
 // Computes the transform of one CAD model (V n×3, F m×3 in its own frame and unit) from the options.

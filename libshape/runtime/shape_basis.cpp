@@ -6,6 +6,7 @@
 #include <sstream>
 #include <string>
 
+#include "libshape/core/car_keypoints.h"
 #include "libshape/core/error.h"
 #include "libshape/io/annotations.h"
 #include "libshape/io/npy.h"
@@ -212,7 +213,7 @@ void ShapeBasis::blend_batch(const Eigen::Ref<const RowMatrixXd>& probs,
     throw Error("blend: output must be " + std::to_string(probs.rows()) + "×" + std::to_string(S_.cols()));
   // [p | p_k · c_k] times the stacked [means; bases], one GEMV per car: as fast as one GEMM for a 32-deep
   // product, bit-identical for a car alone or in a batch, and single-threaded on purpose: Eigen's OpenMP GEMM
-  // ran 5× slower than one thread on the shared 2-core machine, and batch parallelism is the caller's.
+  // was slower than one thread (docs/runtime.md, "Benchmark"), and batch parallelism is the caller's.
   const RowMatrixXd A = blend_coefficients(probs, coeffs);
   for (Eigen::Index i = 0; i < A.rows(); ++i) out.row(i).noalias() = A.row(i) * S_;
 }
