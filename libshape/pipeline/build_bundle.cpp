@@ -102,6 +102,11 @@ struct Build {
   ProgressLog& log;
   StepCache cache;
   std::vector<StepCache> shards;
+  // Which shards to look in for a car: those whose manifest lists it, and those without a readable
+  // manifest (a killed shard run), which are tried for every car.
+  std::map<std::string, std::vector<size_t>> shards_of_car;
+  std::vector<size_t> unlisted_shards;
+  std::map<std::string, std::string> shard_errors;  // car → the failure a shard's manifest records
   std::vector<CarModel> models;
   std::vector<Car> cars;  // this run's (a shard's slice), in car_models.csv order
   Eigen::MatrixXd TV;
@@ -114,11 +119,13 @@ struct Build {
 
   Build(const BuildOptions& o, ProgressLog& l) : opt(o), log(l), cache(o.out) {}
 
-  // The record of a cached step: reused when done, else imported from a shard, else computed and stamped.
-  // A stamp whose record does not read as T (an older tool's) counts as not done. Sets `how`.
+  // The record of a cached step: reused when done, else imported from a shard (for one car's step, only
+  // from the shards that may hold `car`), else computed and stamped. A stamp whose record does not read as
+  // T (an older tool's) counts as not done. Sets `how`.
   template <typename T>
   T run_cached(const std::string& step, const std::string& key,
-               const std::function<std::pair<std::vector<std::string>, T>()>& compute, Source& how) const {
+               const std::function<std::pair<std::vector<std::string>, T>()>& compute, Source& how,
+               const std::string& car = "") const {
     auto typed = [](const std::optional<nlohmann::json>& j) -> std::optional<T> {
       if (!j) return std::nullopt;
       try {
@@ -131,8 +138,15 @@ struct Build {
       how = Source::Reused;
       return *r;
     }
-    for (const auto& s : shards)
-      if (typed(s.done(step, key)) && cache.import_from(s, step, key))
+    std::vector<size_t> candidates;
+    if (car.empty()) {
+      for (size_t i = 0; i < shards.size(); ++i) candidates.push_back(i);
+    } else {
+      if (auto it = shards_of_car.find(car); it != shards_of_car.end()) candidates = it->second;
+      candidates.insert(candidates.end(), unlisted_shards.begin(), unlisted_shards.end());
+    }
+    for (size_t i : candidates)
+      if (typed(shards[i].done(step, key)) && cache.import_from(shards[i], step, key))
         if (auto r = typed(cache.done(step, key))) {
           how = Source::Imported;
           return *r;
@@ -159,7 +173,18 @@ void prepare(Build& b) {
       b.cars.push_back(all_cars[i]);
     }
 
-  for (const auto& dir : opt.from_shards) b.shards.emplace_back(dir);
+  for (const auto& dir : opt.from_shards) {
+    const size_t i = b.shards.size();
+    b.shards.emplace_back(dir);
+    try {
+      for (const CarRecord& c : read_manifest(dir).cars) {
+        b.shards_of_car[c.name].push_back(i);
+        if (c.status == CarStatus::Failed) b.shard_errors[c.name] = "shard '" + dir.string() + "': " + c.error;
+      }
+    } catch (const std::exception&) {
+      b.unlisted_shards.push_back(i);
+    }
+  }
   Manifest& m = b.manifest;
   m.version = b.version;
   m.created = iso_time_utc();
@@ -190,12 +215,22 @@ void prepare(Build& b) {
   }
 }
 
+// Why an import-only build has no `step` result for `car`: the failure its shard recorded, else that no
+// shard holds it.
+std::string not_in_shards(const Build& b, const Car& car, const std::string& step) {
+  const auto it = b.shard_errors.find(car.model.name);
+  return it != b.shard_errors.end() ? "not imported, " + it->second
+                                    : "no shard holds a finished " + step + " of '" + car.model.name +
+                                          "' (its job did not finish: see the job's log)";
+}
+
 // One car's conversion (cached): converted/NAME.obj and its record.
 ConversionRecord convert_car(const Build& b, const Car& car, Source& how) {
   const std::string rel = "converted/" + car.model.name + ".obj";
   return b.run_cached<ConversionRecord>(
       "convert/" + car.model.name, conversion_key(car.cad_sha, b.templ_sha, b.opt.prepare, b.opt.deform),
       [&] {
+        if (b.opt.import_only) throw Error(not_in_shards(b, car, "conversion"));
         Eigen::MatrixXd rawV, V;
         Eigen::MatrixXi rawF, F;
         read_mesh(car.cad, rawV, rawF);
@@ -207,7 +242,7 @@ ConversionRecord convert_car(const Build& b, const Car& car, Source& how) {
             std::vector<std::string>{rel},
             make_conversion_record(absolute_path(car.cad), rel, b.opt.prepare, prep, b.opt.deform, r, b.TV));
       },
-      how);
+      how, car.model.name);
 }
 
 // One car's evaluation (cached) of `mesh` scaled by `scale` against its CAD, as step `step`, the CAD mapped
@@ -224,6 +259,7 @@ ShapeEval evaluate_car(const Build& b, const Car& car, const std::string& step, 
   return b.run_cached<ShapeEval>(
       step + "/" + car.model.name, key,
       [&] {
+        if (b.opt.import_only) throw Error(not_in_shards(b, car, step));
         Eigen::MatrixXd cadV, V;
         Eigen::MatrixXi cadF, F;
         read_mesh(car.cad, cadV, cadF);
@@ -232,7 +268,7 @@ ShapeEval evaluate_car(const Build& b, const Car& car, const std::string& step, 
         V *= scale;
         return std::make_pair(std::vector<std::string>{}, evaluate_conversion(cadV, cadF, V, F, b.opt.eval));
       },
-      how);
+      how, car.model.name);
 }
 
 // Runs `work` on every car of this run not yet failed, whole cars `threads` at a time, largest CAD file
@@ -619,6 +655,11 @@ void validate_build_options(const BuildOptions& opt) {
   check_frame_options(opt.prepare.frame, "shapekit build");
   const bool shard = opt.shard_count > 1;
   if (shard && !opt.from_shards.empty()) throw Error("--shard and --from-shards cannot be combined");
+  if (opt.import_only && opt.from_shards.empty()) throw Error("--import-only needs --from-shards");
+  if (!opt.mark_failed.empty() && !shard) throw Error("--mark-failed needs --shard");
+  if (!opt.until.empty() && opt.until != "cluster" && opt.until != "pca")
+    throw Error("--until '" + opt.until + "': expected cluster or pca");
+  if (!opt.until.empty() && shard) throw Error("--until and --shard cannot be combined");
   if (!fs::is_regular_file(opt.models))
     throw Error("'" + opt.models.string() + "': car models file not found");
   if (!fs::is_directory(opt.cad_dir)) throw Error("'" + opt.cad_dir.string() + "': CAD folder not found");
@@ -669,6 +710,15 @@ BuildSummary build_bundle(const BuildOptions& opt, ProgressLog& log) {
     log.note("removed " + std::to_string(n) + " temporary file(s) of an interrupted run");
   Build b(opt, log);
   prepare(b);
+  if (!opt.mark_failed.empty()) {
+    for (CarRecord& row : b.manifest.cars) {
+      row.status = CarStatus::Failed;
+      row.error = opt.mark_failed;
+    }
+    settle_failures(b);
+    b.manifest.shard = ShardRecord{opt.shard_index, opt.shard_count};
+    return write_manifest(b, false);
+  }
   if (b.mirror.symmetric())
     write_mirror_npy(opt.out / "mirror.npy", b.mirror.vertex);
   else
@@ -705,7 +755,10 @@ BuildSummary build_bundle(const BuildOptions& opt, ProgressLog& log) {
   MeshSet set;
   Clustering clustering;
   const std::string cluster_key = cluster_step(b, set, clustering);
+  // A partial run writes no manifest: manifest.json is the finished bundle's (a workflow's last job's).
+  if (opt.until == "cluster") return {b.manifest, b.manifest.run, false};
   pca_step(b, cluster_key, set, clustering);
+  if (opt.until == "pca") return {b.manifest, b.manifest.run, false};
   if (opt.landmarks_from.empty())
     landmarks_step(b, set);
   else

@@ -33,7 +33,12 @@
 // Scale-out: with shard_count = n > 1 the run converts and evaluates only the cars whose index in
 // car_models.csv is ≡ shard_index (mod n) and stops (manifest.json then says "complete": false). A run with
 // from_shards imports every finished car whose key matches from those bundles, computes what is missing, and
-// goes on to the end.
+// goes on to the end; with import_only it computes no car itself and records a car no shard finished as
+// failed, with the error its shard recorded (workflow/Snakefile gathers its one-car shards so). A shard's
+// manifest tells which cars to look for in it, so gathering n one-car shards costs O(n), not O(n²).
+// until = "cluster" or "pca" stops after that step without writing manifest.json (unless a car failed and
+// failures are not allowed), so that a workflow engine can run the whole-set steps as separate jobs on one
+// bundle, the last of which writes the manifest.
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -70,6 +75,11 @@ struct BuildOptions {
   std::filesystem::path gsnet;  // optional GSNet release folder to compare with (evaluation and landmarks)
   int shard_index = 0, shard_count = 1;
   std::vector<std::filesystem::path> from_shards;
+  bool import_only = false;  // with from_shards: convert and evaluate nothing here
+  // A shard run that computes nothing and records every car of its slice as failed with this reason: what a
+  // job runner writes when the shard's own run was killed (a timeout, a crash), so the failure is recorded.
+  std::string mark_failed;
+  std::string until;  // "" (every step), "cluster" or "pca": the last step to run
   int threads = 2;              // cars at a time, >= 1
   bool allow_failures = false;  // build the bundle from the cars that did not fail
 };
@@ -83,9 +93,10 @@ struct BuildSummary {
 // Checks every option and input before any work: shard i/n, shards combined with from_shards, the frame
 // options (mesh/canonical_frame.h, check_frame_options), the face budget and hole size, the input files and
 // folders (annotations and intrinsics for a full build without landmarks_from, the landmarks_from bundle,
-// shard bundles, the GSNet folder), the landmark split (all, a or b), the options of every step (deform,
-// evaluation, clustering with k no more than the cars, PCA, vote, robust vote), threads, and that `out` can
-// be created and written. Throws shape::Error naming the option or file.
+// shard bundles, the GSNet folder), the landmark split (all, a or b), import_only without from_shards,
+// mark_failed without a shard, until (empty, cluster or pca; not with a shard), the options of every step
+// (deform, evaluation, clustering with k no more than the cars, PCA, vote, robust vote), threads, and that
+// `out` can be created and written. Throws shape::Error naming the option or file.
 void validate_build_options(const BuildOptions& options);
 
 // Runs the build. Throws shape::Error on bad options (validate_build_options), on a CAD model listed in
