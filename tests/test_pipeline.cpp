@@ -330,6 +330,66 @@ TEST(Build, ShardsThenGather) {
             slurp(set.dir / "shard1" / "converted" / "synth-pickup-03.obj"));
 }
 
+// What workflow/Snakefile builds on: a shard whose job was killed is recorded by --mark-failed; a gathering
+// build with --import-only computes nothing itself and records the cars no shard finished as failed, with
+// their shard's reason; --until stops after a whole-set step without writing the manifest.
+TEST(Build, ImportOnlyGatherMarkFailedAndUntil) {
+  TinySet set;
+  const fs::path shard0 = set.dir / "shard0", shard1 = set.dir / "shard1", out = set.dir / "bundle";
+  auto r = shape::test::run_cli(set.args(shard0) + " --quiet --shard 0/2");
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = shape::test::run_cli(set.args(shard1) + " --quiet --shard 1/2 --mark-failed 'job killed: timeout'");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_FALSE(fs::exists(shard1 / "steps" / "convert"));  // nothing computed
+  const json m1 = read_json(shard1 / "manifest.json");
+  ASSERT_EQ(m1["cars"].size(), 3u);
+  for (const auto& car : m1["cars"]) EXPECT_EQ(car["status"], "failed");
+
+  const std::string gather = set.args(out) + " --import-only --from-shards '" + shard0.string() + "' '" +
+                             shard1.string() + "'";
+  r = shape::test::run_cli(gather);
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("3 car(s) failed"), std::string::npos) << r.output;
+  json m = read_json(out / "manifest.json");
+  EXPECT_FALSE(m["complete"]);
+  EXPECT_EQ(m["run"]["computed"], 0);
+  EXPECT_EQ(m["run"]["imported"], 3);
+  for (const auto& car : m["cars"]) {
+    if (car["status"] == "converted") continue;
+    const std::string error = car["error"];
+    EXPECT_NE(error.find("shard '" + shard1.string() + "': job killed: timeout"), std::string::npos) << error;
+  }
+
+  fs::remove(out / "manifest.json");
+  r = shape::test::run_cli(gather + " --allow-failures --until cluster");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(fs::exists(out / "clusters.json"));
+  EXPECT_FALSE(fs::exists(out / "basis.json"));
+  EXPECT_FALSE(fs::exists(out / "manifest.json"));
+  r = shape::test::run_cli(gather + " --allow-failures --until pca");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(fs::exists(out / "basis.json"));
+  EXPECT_FALSE(fs::exists(out / "kpts_mapping"));
+  r = shape::test::run_cli(gather + " --allow-failures");
+  ASSERT_EQ(r.status, 0) << r.output;
+  m = read_json(out / "manifest.json");
+  EXPECT_TRUE(m["complete"]);
+  EXPECT_EQ(m["run"]["failed"], 3);
+  EXPECT_EQ(m["run"]["computed"], 0);
+
+  const std::pair<std::string, const char*> refused[] = {
+      {set.args(out) + " --import-only", "--import-only needs --from-shards"},
+      {set.args(out) + " --mark-failed x", "--mark-failed needs --shard"},
+      {set.args(out) + " --shard 0/2 --until pca", "--until and --shard cannot be combined"},
+      {set.args(out) + " --until landmarks", "--until: landmarks not in {cluster,pca}"},
+  };
+  for (const auto& [args, message] : refused) {
+    r = shape::test::run_cli(args);
+    EXPECT_NE(r.status, 0) << args;
+    EXPECT_NE(r.output.find(message), std::string::npos) << args << ": " << r.output;
+  }
+}
+
 // A car whose conversion fails is recorded as failed with its error; the build stops naming it unless
 // --allow-failures, which builds the bundle from the other cars.
 TEST(Build, FailedCarIsRecordedAndAllowFailuresBuildsTheRest) {

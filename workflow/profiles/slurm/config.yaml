@@ -1,7 +1,7 @@
 # Snakemake 7 profile for Slurm: every job goes through sbatch with the threads, memory and run time its rule
 # declares (workflow/config.yaml, resources). Use: snakemake -s workflow/Snakefile --profile workflow/profiles/slurm
-# Relative script paths here are the profile folder's (Snakemake resolves them).
-cluster: "sbatch --parsable --job-name=shapekit-{rule} --cpus-per-task={threads} --mem={resources.mem_mb} --time={resources.runtime} --output=.snakemake/slurm_logs/{rule}-%j.log"
+# ({name}: the rule, or "whole_set" for the group of the whole-set jobs.) Relative script paths here are the profile folder's (Snakemake resolves them).
+cluster: "sbatch --parsable --job-name=shapekit-{name} --cpus-per-task={threads} --mem={resources.mem_mb} --time={resources.runtime} --output=.snakemake/slurm_logs/{name}-%j.log"
 cluster-status: status.py
 cluster-cancel: scancel
 jobs: 500                # jobs queued or running at once
