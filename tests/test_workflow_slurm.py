@@ -3,8 +3,9 @@
 Starts munged, slurmctld and slurmd (Debian's munge and slurm-wlm) on localhost with a minimal slurm.conf
 written into a temporary folder (free ports, its own munge key and socket, no cgroups: proctrack/linuxproc,
 task/none, no accounting), runs the workflow with the shipped profile (workflow/profiles/slurm: every job
-through sbatch, its state through the profile's status script), checks that every job ran as a Slurm job and
-that the bundle equals `shapekit build`'s byte for byte, and shuts the daemons down.
+through sbatch, here two conversions per job, its state through the profile's status script), checks that
+every job ran as a Slurm job and that the bundle equals `shapekit build`'s byte for byte, and shuts the
+daemons down.
 
 Where the daemons cannot start (not root, a package missing, a daemon that exits) it says exactly why and
 exits 77 (skip), unless SHAPEKIT_REQUIRE_SLURM=1 (.ci/run sets it), which makes that a failure.
@@ -192,15 +193,15 @@ class WorkflowOnSlurm(unittest.TestCase):
                          "report": {"threads": 1, "mem_mb": 500, "runtime": 10}}
             c = ws.write_config(config, inp, root, resources=resources)
             status, out = ws.run([SNAKEMAKE, "-s", ws.SNAKEFILE, "--configfile", config, "--profile", PROFILE,
-                                  "--jobs", "4", "--latency-wait", "5"], cwd=root,
+                                  "--jobs", "4", "--latency-wait", "5", "--group-components", "convert=2"], cwd=root,
                                  env={**cluster.env, "CI": "true"})  # Snakemake 7 polls jobs every 10 s, 1 s with CI
             self.assertEqual(status, 0, out + tail(os.path.join(cluster.root, "log", "slurmctld.log")))
 
-            # Every job was a Slurm job: the controller allocated one per model and one for the group of the
-            # whole-set rules (cluster, pca, landmarks, report).
+            # Every job was a Slurm job: the controller allocated one per two models (--group-components) and
+            # one for the group of the whole-set rules (cluster, pca, landmarks, report).
             with open(os.path.join(cluster.root, "log", "slurmctld.log")) as f:
                 allocated = sum("sched: Allocate JobId=" in line for line in f)
-            self.assertEqual(allocated, CARS + 1, out)
+            self.assertEqual(allocated, (CARS + 1) // 2 + 1, out)
             logs = os.listdir(os.path.join(root, ".snakemake", "slurm_logs"))
             self.assertEqual(sorted({name.split("-")[0] for name in logs}),
                              ["convert", "whole_set"])
