@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs every build, test and benchmark dependency of shapekit from Debian's packages (Debian 12).
 # Usage: scripts/install-deps.sh   (PyTorch is part of it: shapekit.torch's tests and the runtime benchmark need it;
-# --with-bench is still accepted and changes nothing)
+# --with-bench is still accepted and changes nothing). snakemake runs workflow/Snakefile; slurm-wlm and munge are for
+# tests/test_workflow_slurm.py, which starts and stops its own single-node cluster (no service is set up here).
 set -euo pipefail
 
 packages=(
@@ -15,6 +16,7 @@ packages=(
   python3-venv python3-setuptools python3-wheel dpkg-dev
   chromium
   clang libclang-rt-14-dev
+  snakemake slurm-wlm munge
 )
 
 SUDO=""
