@@ -43,18 +43,19 @@ def mtimes(work, stamp=False):
     return out
 
 
+def without_times(record):
+    """A record without its timings ("seconds", "cpu_seconds", at any depth) and input paths ("input")."""
+    if isinstance(record, dict):
+        return {k: without_times(v) for k, v in record.items() if k not in ("seconds", "cpu_seconds", "input")}
+    if isinstance(record, list):
+        return [without_times(v) for v in record]
+    return record
+
+
 def car_rows(bundle):
     """The manifest's per-car content that does not depend on where or when it ran."""
-    rows = {}
-    for c in ws.manifest(bundle)["cars"]:
-        conversion = dict(c["conversion"] or {})
-        for k in ("seconds", "cpu_seconds", "input"):
-            conversion.pop(k, None)
-        evaluation = dict(c["evaluation"] or {})
-        evaluation.pop("seconds", None)
-        rows[c["name"]] = (c["status"], c["mesh"], c["mesh_sha256"], c["cluster"], repr(conversion),
-                           repr(evaluation), repr(c["loo"]))
-    return rows
+    cars = ws.manifest(bundle)["cars"]
+    return {c["name"]: without_times({k: v for k, v in c.items() if k != "cad"}) for c in cars}
 
 
 class Workflow(unittest.TestCase):
