@@ -1,5 +1,5 @@
-# shapekit workflow configuration (workflow/README.md). Relative paths are relative to the folder snakemake
-# runs in. Override any key with --configfile FILE or --config key=value.
+# shapekit workflow configuration (docs/pipeline.md, "Many models"). Relative paths are relative to the
+# folder snakemake runs in. Override any key with --configfile FILE or --config key=value.
 
 # Inputs, in ApolloCar3D's layout (`shapekit synth --out demo/input` writes this one).
 cad: demo/input/car_models_json        # folder of CAD models, one per row of car_models.csv
