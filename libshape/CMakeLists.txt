@@ -48,4 +48,26 @@ file(READ ${SHAPEKIT_KEYPOINTS_FILE} SHAPEKIT_KEYPOINTS_JSON)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${SHAPEKIT_KEYPOINTS_FILE})
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/landmarks/keypoint_names_data.h.in
                ${CMAKE_CURRENT_BINARY_DIR}/generated/libshape/landmarks/keypoint_names_data.h @ONLY)
+# The interactive viewer's page, script and style (data/viewer/), written into every report.
+foreach(asset html js css)
+  set(SHAPEKIT_VIEWER_FILE ${PROJECT_SOURCE_DIR}/data/viewer/viewer.${asset})
+  string(TOUPPER ${asset} ASSET)
+  file(READ ${SHAPEKIT_VIEWER_FILE} SHAPEKIT_VIEWER_${ASSET})
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${SHAPEKIT_VIEWER_FILE})
+endforeach()
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/report/viewer_assets.h.in
+               ${CMAKE_CURRENT_BINARY_DIR}/generated/libshape/report/viewer_assets.h @ONLY)
+# three.js is not vendored: the report copies Debian's libjs-three (three.min.js and the UMD OrbitControls)
+# from this folder, or from $SHAPEKIT_THREE_DIR at run time (libshape/report/write_viewer.h).
+find_path(SHAPEKIT_THREE_DIR three.min.js PATHS /usr/share/javascript/three NO_DEFAULT_PATH
+          DOC "folder of three.min.js (Debian: libjs-three)")
+if(NOT SHAPEKIT_THREE_DIR)
+  message(STATUS "three.js not found (apt-get install libjs-three): shapekit inspect needs SHAPEKIT_THREE_DIR "
+                 "at run time for its viewer")
+  set(SHAPEKIT_THREE_DIR_DEFAULT "/usr/share/javascript/three")
+else()
+  set(SHAPEKIT_THREE_DIR_DEFAULT "${SHAPEKIT_THREE_DIR}")
+endif()
+set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/report/write_viewer.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+             SHAPEKIT_THREE_DIR_DEFAULT="${SHAPEKIT_THREE_DIR_DEFAULT}")
 target_include_directories(shape_objects PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)

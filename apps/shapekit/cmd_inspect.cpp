@@ -1,7 +1,8 @@
-// shapekit inspect BUNDLE --out REPORT: a static HTML report with PNG pictures of a built bundle
-// (libshape/report/write_report.h).
+// shapekit inspect BUNDLE --out REPORT: an HTML report of a built bundle, PNG pictures and tables
+// (libshape/report/write_report.h) and an interactive WebGL viewer (libshape/report/write_viewer.h).
 #include <iostream>
 #include <memory>
+#include <string>
 
 #include "apps/shapekit/command.h"
 #include "libshape/report/write_report.h"
@@ -14,17 +15,22 @@ struct Options {
 };
 
 shapekit::Command cmd(
-    "inspect", "Write a static HTML report (PNG pictures, tables) of a bundle from shapekit build",
+    "inspect", "Write an HTML report (PNG pictures, tables, a WebGL viewer) of a bundle from shapekit build",
     [](CLI::App& app) {
       auto o = std::make_shared<Options>();
       app.add_option("bundle", o->bundle, "bundle folder (shapekit build --out)")->required();
       app.add_option("--out", o->out, "report folder (index.html, img/)")->required();
       app.add_option("--modes", o->report.modes, "modes swept per cluster")->capture_default_str();
+      app.add_flag("!--no-viewer", o->report.viewer, "write only the static pages (no viewer.html)");
+      app.add_option("--three-dir", o->report.viewer_options.three_dir,
+                     "folder of three.min.js (default: $SHAPEKIT_THREE_DIR, else Debian's libjs-three)");
       return [o] {
         const shape::ReportSummary s = shape::write_report(o->bundle, o->out, o->report);
+        for (const std::string& p : s.problems) std::cerr << "shapekit inspect: warning: " << p << "\n";
         std::cout << "report written to " << o->out << "/index.html: " << s.clusters << " clusters, "
                   << s.cars << " cars, " << s.images << " pictures";
         if (s.cars_without_cad) std::cout << " (" << s.cars_without_cad << " cars without their CAD file)";
+        if (o->report.viewer) std::cout << "; viewer " << o->out << "/viewer.html (" << s.car_files << " cars)";
         std::cout << std::endl;
         return 0;
       };

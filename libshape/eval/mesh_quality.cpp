@@ -1,5 +1,6 @@
 #include "libshape/eval/mesh_quality.h"
 
+#include <algorithm>
 #include <iterator>
 #include <string>
 #include <utility>
@@ -36,20 +37,25 @@ Eigen::Vector3d face_normal(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
 
 }  // namespace
 
-int count_flipped_faces(const Eigen::MatrixXd& V_template, const Eigen::MatrixXd& V,
-                        const Eigen::MatrixXi& F) {
+std::vector<int> flipped_faces(const Eigen::MatrixXd& V_template, const Eigen::MatrixXd& V,
+                               const Eigen::MatrixXi& F) {
   if (V_template.cols() != 3 || V.cols() != 3 || V_template.rows() != V.rows())
     throw Error("count_flipped_faces: template and deformed vertices must both be n×3 with the same n, got " +
                 std::to_string(V_template.rows()) + "×" + std::to_string(V_template.cols()) + " and " +
                 std::to_string(V.rows()) + "×" + std::to_string(V.cols()));
   check_faces(F, V.rows(), "count_flipped_faces");
-  int flipped = 0;
+  std::vector<int> flipped;
   for (Eigen::Index f = 0; f < F.rows(); ++f)
-    if (face_normal(V_template, F, f).dot(face_normal(V, F, f)) < 0) ++flipped;
+    if (face_normal(V_template, F, f).dot(face_normal(V, F, f)) < 0) flipped.push_back(static_cast<int>(f));
   return flipped;
 }
 
-int count_self_intersections(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F) {
+int count_flipped_faces(const Eigen::MatrixXd& V_template, const Eigen::MatrixXd& V,
+                        const Eigen::MatrixXi& F) {
+  return static_cast<int>(flipped_faces(V_template, V, F).size());
+}
+
+std::vector<std::array<int, 2>> self_intersecting_pairs(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F) {
   if (V.cols() != 3) throw Error("count_self_intersections: vertices must be n×3");
   if (!V.allFinite()) throw Error("count_self_intersections: vertices contain NaN or infinite coordinates");
   check_faces(F, V.rows(), "count_self_intersections");
@@ -66,10 +72,16 @@ int count_self_intersections(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F)
   }
   std::vector<std::pair<SurfaceMesh::Face_index, SurfaceMesh::Face_index>> pairs;
   CGAL::Polygon_mesh_processing::self_intersections(mesh, std::back_inserter(pairs));
-  int count = 0;
+  std::vector<std::array<int, 2>> out;
   for (const auto& [a, b] : pairs)
-    if (a != b) ++count;  // (f, f) marks a degenerate face, not an intersection
-  return count;
+    if (a != b)  // (f, f) marks a degenerate face, not an intersection
+      out.push_back({static_cast<int>(std::min(a.idx(), b.idx())), static_cast<int>(std::max(a.idx(), b.idx()))});
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+int count_self_intersections(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F) {
+  return static_cast<int>(self_intersecting_pairs(V, F).size());
 }
 
 }  // namespace shape

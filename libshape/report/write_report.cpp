@@ -12,7 +12,10 @@
 #include "libshape/io/atomic_write.h"
 #include "libshape/io/npy.h"
 #include "libshape/io/read_mesh.h"
+#include "libshape/report/bundle_problems.h"
 #include "libshape/report/render_mesh.h"
+#include "libshape/report/write_viewer.h"
+#include "libshape/runtime/shape_basis.h"
 
 namespace shape {
 
@@ -145,8 +148,10 @@ std::string error_row(const std::string& what, const nlohmann::json& e) {
 
 ReportSummary write_report(const fs::path& bundle, const fs::path& out, const ReportOptions& opt) {
   const nlohmann::json m = read_manifest(bundle);
+  const ShapeBasis basis = ShapeBasis::load(bundle);
   const fs::path img_dir = out / "img";
   ReportSummary summary;
+  summary.problems = bundle_problems(bundle, m, basis);
   const int tw = opt.thumb_width, th = opt.thumb_width * 5 / 8;
   const nlohmann::json& cars = m.at("cars");
   const nlohmann::json& clusters = m.at("clusters");
@@ -176,6 +181,8 @@ ReportSummary write_report(const fs::path& bundle, const fs::path& out, const Re
        << esc(m.value("version", "?")) << ", built " << esc(m.value("created", "?")) << ": " << cars.size()
        << " cars, " << clusters.size() << " clusters, template of "
        << at_or_null(m.at("template"), "vertices").dump() << " vertices.</p>\n";
+  if (opt.viewer) html << "<p><a href=\"viewer.html\">Interactive 3D viewer</a> (WebGL; docs/inspect.md)</p>\n";
+  for (const std::string& p : summary.problems) html << "<p class=\"warn problem\">" << esc(p) << "</p>\n";
 
   // Cluster table.
   html << "<h2>Clusters</h2>\n<table><tr><th>cluster</th><th>size</th><th>components</th><th>explained "
@@ -225,13 +232,16 @@ ReportSummary write_report(const fs::path& bundle, const fs::path& out, const Re
     for (int mode = 0; mode < modes; ++mode) {
       const double sigma = std::sqrt(std::max(0.0, c.at("variance").at(mode).get<double>()));
       html << "<div>";
+      // One framing per mode, around all three shapes of the sweep, so that the change in size shows and
+      // no shape is cut off at the border.
+      Eigen::MatrixXd sweep(3 * mean.rows(), 3);
+      sweep << mean - 2 * sigma * shapes.modes[mode], mean, mean + 2 * sigma * shapes.modes[mode];
+      const ReportView view = report_view(sweep, 5, 90, tw, th);
       for (int sgn : {-2, 0, 2}) {
         const Eigen::MatrixXd Vm = mean + sgn * sigma * shapes.modes[mode];
         const std::string file =
             "cluster" + ks + "_mode" + std::to_string(mode) + "_" + std::to_string(sgn + 2) + ".png";
-        // One framing per mode (the mean's) so that the sweep's change in size shows.
-        pictures.emplace_back(file,
-                              render_shaded(Vm, shapes.F, report_view(mean, 5, 90, tw, th), tw, th, kMean));
+        pictures.emplace_back(file, render_shaded(Vm, shapes.F, view, tw, th, kMean));
         const std::string label = sgn == 0 ? "mean" : (sgn < 0 ? "&minus;2&sigma;" : "+2&sigma;");
         html << figure(img_tag(file, "cluster " + ks + " mode " + std::to_string(mode), tw, th),
                        "mode " + std::to_string(mode + 1) + ": " + label);
@@ -254,6 +264,10 @@ ReportSummary write_report(const fs::path& bundle, const fs::path& out, const Re
       const nlohmann::json& car = car_by_name.at(name);
       Eigen::MatrixXd V;
       Eigen::MatrixXi F;
+      if (!fs::is_regular_file(bundle / car.value("mesh", ""))) {
+        html << figure("", esc(name) + ": converted mesh missing");
+        continue;
+      }
       read_mesh(bundle / car.at("mesh").get<std::string>(), V, F);
       const std::string file = "car_" + name + "_shaded.png";
       pictures.emplace_back(file, render_shaded(V, F, report_view(V, 20, 140, tw, th), tw, th, kBody));
@@ -326,6 +340,10 @@ ReportSummary write_report(const fs::path& bundle, const fs::path& out, const Re
   for (const auto& car : cars) {
     const std::string name = car.at("name").get<std::string>();
     const fs::path cad = car.value("cad", "");
+    if (!fs::is_regular_file(bundle / car.value("mesh", ""))) {
+      html << "<p>" << esc(name) << ": converted mesh missing, no silhouettes.</p>\n";
+      continue;
+    }
     if (!fs::is_regular_file(cad)) {
       ++summary.cars_without_cad;
       html << "<p>" << esc(name) << ": CAD file <code>" << esc(cad.string())
@@ -356,6 +374,10 @@ ReportSummary write_report(const fs::path& bundle, const fs::path& out, const Re
           "bundle.</p>\n</body></html>\n";
 
   for (const auto& [file, img] : pictures) write_png(img_dir / file, img);
+  if (opt.viewer) {
+    const ViewerSummary v = write_viewer(bundle, m, basis, summary.problems, out, opt.viewer_options);
+    summary.car_files = v.car_files;
+  }
   write_text_atomically(out / "index.html", html.str());
   summary.images = static_cast<int>(pictures.size());
   summary.cars = static_cast<int>(cars.size());

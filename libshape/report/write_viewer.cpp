@@ -1,0 +1,313 @@
+#include "libshape/report/write_viewer.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <map>
+
+#include "libshape/core/error.h"
+#include "libshape/eval/evaluate_conversion.h"
+#include "libshape/eval/mesh_quality.h"
+#include "libshape/eval/point_mesh_distance.h"
+#include "libshape/io/atomic_write.h"
+#include "libshape/io/read_mesh.h"
+#include "libshape/landmarks/kpts_mapping.h"
+#include "libshape/mesh/outer_surface.h"
+#include "libshape/pca/pca.h"
+#include "libshape/report/viewer_assets.h"
+#include "libshape/template/load_template.h"
+
+namespace shape {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* const kOrbitControls = "examples/js/controls/OrbitControls.js";
+// Debian's copyright file of libjs-three, beside the library's folder in the usual layout.
+const char* const kThreeCopyright = "/usr/share/doc/libjs-three/copyright";
+
+std::string base64(const std::string& bytes) {
+  static const char* tbl = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  for (std::size_t i = 0; i < bytes.size(); i += 3) {
+    const std::size_t left = bytes.size() - i;
+    const std::uint32_t b0 = static_cast<unsigned char>(bytes[i]);
+    const std::uint32_t b1 = left > 1 ? static_cast<unsigned char>(bytes[i + 1]) : 0;
+    const std::uint32_t b2 = left > 2 ? static_cast<unsigned char>(bytes[i + 2]) : 0;
+    const std::uint32_t w = (b0 << 16) | (b1 << 8) | b2;
+    out += tbl[(w >> 18) & 63];
+    out += tbl[(w >> 12) & 63];
+    out += left > 1 ? tbl[(w >> 6) & 63] : '=';
+    out += left > 2 ? tbl[w & 63] : '=';
+  }
+  return out;
+}
+
+void put_u32(std::string& s, std::uint32_t u) {
+  for (int b = 0; b < 4; ++b) s += static_cast<char>((u >> (8 * b)) & 0xff);  // little-endian
+}
+
+// Rows of M (vertex-major x, y, z, ...) as little-endian float32, base64.
+std::string f32(const Eigen::MatrixXd& M) {
+  std::string s;
+  s.reserve(static_cast<std::size_t>(M.size()) * 4);
+  for (Eigen::Index i = 0; i < M.rows(); ++i)
+    for (Eigen::Index j = 0; j < M.cols(); ++j) {
+      const float f = static_cast<float>(M(i, j));
+      std::uint32_t u;
+      std::memcpy(&u, &f, 4);
+      put_u32(s, u);
+    }
+  return base64(s);
+}
+
+std::string u32(const std::vector<int>& v) {
+  std::string s;
+  for (int x : v) put_u32(s, static_cast<std::uint32_t>(x));
+  return base64(s);
+}
+
+std::string u32(const Eigen::MatrixXi& F) {
+  std::vector<int> v;
+  for (Eigen::Index i = 0; i < F.rows(); ++i)
+    for (Eigen::Index j = 0; j < F.cols(); ++j) v.push_back(F(i, j));
+  return u32(v);
+}
+
+// A data file: a script that hands `value` to the page.
+void write_data(const fs::path& path, const std::string& key, const nlohmann::json& value) {
+  write_text_atomically(path, "SK.receive(" + nlohmann::json(key).dump() + ", " + value.dump() + ");\n");
+}
+
+std::string read_bytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error("'" + path.string() + "': cannot read");
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// A figure that may be absent (null) in the manifest: NaN then, written as null by nlohmann.
+double number_or_nan(const nlohmann::json& j, const char* object, const char* key) {
+  if (!j.contains(object) || !j[object].is_object()) return std::numeric_limits<double>::quiet_NaN();
+  const nlohmann::json& o = j[object];
+  return o.contains(key) && o[key].is_number() ? o[key].get<double>() : std::numeric_limits<double>::quiet_NaN();
+}
+
+nlohmann::json finite_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
+
+EvalOptions eval_options(const nlohmann::json& manifest) {
+  EvalOptions o;
+  const nlohmann::json& e = manifest.at("params").at("eval");
+  o.camera_distance = e.value("camera_distance", o.camera_distance);
+  o.viewing_angle_deg = e.value("viewing_angle_deg", o.viewing_angle_deg);
+  o.phase = e.value("phase", o.phase);
+  o.visibility_views = e.value("visibility_views", o.visibility_views);
+  o.visibility_resolution = e.value("visibility_resolution", o.visibility_resolution);
+  o.depth_tolerance = e.value("depth_tolerance", o.depth_tolerance);
+  o.cad_candidates = e.value("cad_candidates", o.cad_candidates);
+  o.seed = e.value("seed", o.seed);
+  return o;
+}
+
+// One car's data file: its mesh, what is wrong with its faces, and (with its CAD) the distance of each
+// vertex to the CAD's outer surface as the evaluation defines it, and the CAD itself.
+nlohmann::json car_data(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Eigen::MatrixXd& templV,
+                        const fs::path& cad, const EvalOptions& eval) {
+  nlohmann::json d;
+  d["V"] = f32(V);
+  d["flipped"] = u32(flipped_faces(templV, V, F));
+  try {
+    std::vector<int> faces;
+    for (const auto& p : self_intersecting_pairs(V, F)) faces.insert(faces.end(), p.begin(), p.end());
+    std::sort(faces.begin(), faces.end());
+    faces.erase(std::unique(faces.begin(), faces.end()), faces.end());
+    d["self_intersecting"] = u32(faces);
+  } catch (const Error&) {
+    d["self_intersecting"] = nullptr;  // not a manifold surface mesh: the test is undefined
+  }
+  d["distance"] = nullptr;
+  d["cad"] = nullptr;
+  if (!fs::is_regular_file(cad)) return d;
+  Eigen::MatrixXd cadV;
+  Eigen::MatrixXi cadF;
+  read_mesh(cad, cadV, cadF);
+  const CadFraming framing = cad_framing(cadV, cadF);
+  const OuterSurface outer =
+      outer_surface(cadV, cadF, cameras_around(framing, eval.visibility_views, eval), eval.visibility_resolution,
+                    eval.cad_candidates, eval.seed, eval.depth_tolerance * framing.radius);
+  const Eigen::VectorXd dist = point_mesh_distances(V, cadV, cadF, outer.face_seen);
+  d["distance"] = f32(dist);
+  std::vector<int> outer_faces;
+  for (std::size_t f = 0; f < outer.face_seen.size(); ++f)
+    if (outer.face_seen[f]) outer_faces.push_back(static_cast<int>(f));
+  d["cad"] = {{"V", f32(cadV)}, {"F", u32(cadF)}, {"outer_faces", u32(outer_faces)},
+              {"vertices", cadV.rows()}, {"faces", cadF.rows()}};
+  return d;
+}
+
+}  // namespace
+
+fs::path find_three_js(const fs::path& three_dir) {
+  fs::path dir = three_dir;
+  if (dir.empty()) {
+    const char* env = std::getenv("SHAPEKIT_THREE_DIR");
+    dir = env && *env ? fs::path(env) : fs::path(SHAPEKIT_THREE_DIR_DEFAULT);
+  }
+  for (const fs::path& f : {dir / "three.min.js", dir / kOrbitControls})
+    if (!fs::is_regular_file(f))
+      throw Error("'" + f.string() +
+                  "': three.js not found (install Debian's libjs-three, or set SHAPEKIT_THREE_DIR to a folder "
+                  "holding three.min.js and " + kOrbitControls + ")");
+  return dir;
+}
+
+ViewerSummary write_viewer(const fs::path& bundle, const nlohmann::json& m, const ShapeBasis& basis,
+                           const std::vector<std::string>& problems, const fs::path& out,
+                           const ViewerOptions& options) {
+  ViewerSummary summary;
+  summary.three_dir = find_three_js(options.three_dir);
+  const fs::path assets = out / "viewer", data = out / "data";
+  write_text_atomically(out / "viewer.html", generated::kViewerHtml);
+  write_text_atomically(assets / "viewer.js", generated::kViewerJs);
+  write_text_atomically(assets / "viewer.css", generated::kViewerCss);
+  write_text_atomically(assets / "three.min.js", read_bytes(summary.three_dir / "three.min.js"));
+  write_text_atomically(assets / "OrbitControls.js", read_bytes(summary.three_dir / kOrbitControls));
+  if (fs::is_regular_file(kThreeCopyright))
+    write_text_atomically(assets / "three-copyright", read_bytes(kThreeCopyright));
+
+  const int n = basis.num_vertices(), K = basis.num_clusters();
+  const Eigen::MatrixXi& F = basis.faces();
+  const RowMatrixXd& S = basis.stacked();
+
+  // Clusters: the mean and basis files, the figures in the index.
+  nlohmann::json clusters = nlohmann::json::array();
+  std::map<std::string, int> car_index;
+  const nlohmann::json& cars = m.at("cars");
+  for (std::size_t i = 0; i < cars.size(); ++i) car_index[cars[i].at("name").get<std::string>()] = static_cast<int>(i);
+  for (int k = 0; k < K; ++k) {
+    const nlohmann::json& c = m.at("clusters").at(k);
+    const int nk = basis.components(k);
+    Eigen::MatrixXd mean = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>(
+        S.row(k).data(), n, 3);
+    Eigen::MatrixXd B = S.middleRows(K + basis.component_offset(k), nk);
+    write_data(data / ("cluster_" + std::to_string(k) + ".js"), "cluster/" + std::to_string(k),
+               {{"mean", f32(mean)}, {"basis", f32(B)}, {"components", nk}});
+    nlohmann::json sigma = nlohmann::json::array(), members = nlohmann::json::array();
+    for (int i = 0; i < nk; ++i) sigma.push_back(std::sqrt(std::max(0.0, c.at("variance").at(i).get<double>())));
+    for (const auto& name : c.at("members")) members.push_back(car_index.at(name.get<std::string>()));
+    clusters.push_back({{"index", k}, {"components", nk}, {"sigma", sigma}, {"members", members},
+                        {"variance_ratio", c.at("variance_ratio")}, {"loo_mm", c.value("loo_mm", nlohmann::json())}});
+  }
+
+  // Cars: figures, data files, and the overview's coordinates (PCA of all converted meshes).
+  Eigen::MatrixXd templV;
+  Eigen::MatrixXi templF;
+  const std::string templ_path = m.at("template").value("path", "(default)");
+  load_template(templ_path == "(default)" ? fs::path() : fs::path(templ_path), templV, templF);
+  if (templV.rows() != n)
+    throw Error("'" + templ_path + "': the template has " + std::to_string(templV.rows()) +
+                " vertices, the bundle " + std::to_string(n));
+  const EvalOptions eval = eval_options(m);
+  nlohmann::json names = nlohmann::json::array(), cluster = nlohmann::json::array(), iou = nlohmann::json::array(),
+                 chamfer = nlohmann::json::array(), loo = nlohmann::json::array(), has_file = nlohmann::json::array(),
+                 flipped = nlohmann::json::array(), self_int = nlohmann::json::array();
+  Eigen::MatrixXd X(static_cast<Eigen::Index>(cars.size()), 3 * n);  // rows: the cars with a mesh
+  std::vector<int> with_mesh;
+  for (std::size_t i = 0; i < cars.size(); ++i) {
+    const nlohmann::json& car = cars[i];
+    names.push_back(car.at("name"));
+    cluster.push_back(car.value("cluster", nlohmann::json()));
+    iou.push_back(finite_or_null(number_or_nan(car, "evaluation", "iou")));
+    chamfer.push_back(finite_or_null(number_or_nan(car, "evaluation", "chamfer") * 1000));
+    loo.push_back(finite_or_null(number_or_nan(car, "loo", "divide_conquer_mm")));
+    flipped.push_back(finite_or_null(number_or_nan(car, "evaluation", "flipped_faces")));
+    self_int.push_back(finite_or_null(number_or_nan(car, "evaluation", "self_intersections")));
+    const std::string mesh = car.value("mesh", "");
+    const bool present = !mesh.empty() && fs::is_regular_file(bundle / mesh);
+    has_file.push_back(present);
+    if (!present) continue;
+    Eigen::MatrixXd V;
+    Eigen::MatrixXi Fi;
+    read_mesh(bundle / mesh, V, Fi);
+    if (V.rows() != n)
+      throw Error("'" + (bundle / mesh).string() + "': " + std::to_string(V.rows()) +
+                  " vertices, the bundle's template " + std::to_string(n));
+    const fs::path cad = car.value("cad", "");
+    write_data(data / ("car_" + std::to_string(i) + ".js"), "car/" + std::to_string(i),
+               car_data(V, F, templV, cad, eval));
+    X.row(static_cast<Eigen::Index>(with_mesh.size())) =
+        Eigen::Map<const Eigen::RowVectorXd>(Eigen::MatrixXd(V.transpose()).data(), 3 * n);
+    ++summary.car_files;
+    summary.cars_with_cad += fs::is_regular_file(cad);
+    with_mesh.push_back(static_cast<int>(i));
+  }
+  nlohmann::json xy = nlohmann::json::array(), overview_ratio = nlohmann::json::array();
+  X.conservativeResize(static_cast<Eigen::Index>(with_mesh.size()), 3 * n);
+  Eigen::MatrixXd coords;
+  if (!with_mesh.empty()) {
+    PcaOptions po;
+    po.max_components = 2;
+    po.explained_variance = 1.0;
+    const PcaModel pca = fit_pca(X, po);
+    coords = Eigen::MatrixXd::Zero(X.rows(), 2);
+    if (pca.size() > 0) coords.leftCols(pca.size()) = pca.project(X);
+    for (int c = 0; c < pca.size(); ++c) overview_ratio.push_back(pca.variance_ratio(c));
+  }
+  std::vector<std::array<double, 2>> point(cars.size(), {std::nan(""), std::nan("")});
+  for (std::size_t r = 0; r < with_mesh.size(); ++r)
+    point[with_mesh[r]] = {coords(static_cast<Eigen::Index>(r), 0), coords(static_cast<Eigen::Index>(r), 1)};
+  for (const auto& p : point) {
+    xy.push_back(finite_or_null(p[0]));
+    xy.push_back(finite_or_null(p[1]));
+  }
+
+  // Keypoints: names, pairs, confidence (keypoints.json through the basis), the vote table.
+  const auto table = read_kpts_mapping(bundle / "kpts_mapping" / "kpts_mapping.npy");
+  nlohmann::json top = nlohmann::json::array(), votes = nlohmann::json::array(), margin = nlohmann::json::array(),
+                 labelled = nlohmann::json::array();
+  for (const auto& cands : table) {
+    nlohmann::json t = nlohmann::json::array();
+    for (const auto& c : cands) t.push_back({c.vertex, c.votes});
+    top.push_back(t);
+  }
+  const nlohmann::json& lk = m.at("landmarks").at("keypoints");
+  for (const auto& k : lk) {
+    votes.push_back(k.value("votes", 0LL));
+    margin.push_back(k.value("margin", 0LL));
+    labelled.push_back(k.value("cars_labelled", 0));
+  }
+  const Eigen::VectorXd& conf = basis.landmark_confidence();
+  nlohmann::json confidence = nlohmann::json::array();
+  for (Eigen::Index j = 0; j < conf.size(); ++j) confidence.push_back(conf(j));
+  nlohmann::json landmarks = nlohmann::json::array();
+  for (Eigen::Index j = 0; j < basis.landmark_ids().size(); ++j) landmarks.push_back(basis.landmark_ids()(j));
+
+  nlohmann::json index = {
+      {"format", "shapekit-viewer 1"},
+      {"bundle", fs::absolute(bundle).lexically_normal().string()},
+      {"version", m.value("version", "")},
+      {"created", m.value("created", "")},
+      {"frame", "CAD frame: x width, y height (pointing down), z length; metres. Shown upright: rotated by pi about z"},
+      {"vertices", n},
+      {"faces", u32(F)},
+      {"clusters", clusters},
+      {"cars", {{"name", names}, {"cluster", cluster}, {"iou", iou}, {"chamfer_mm", chamfer}, {"loo_mm", loo},
+                {"flipped_faces", flipped}, {"self_intersections", self_int}, {"file", has_file}, {"xy", xy}}},
+      {"overview", {{"method", "PCA of all converted meshes (vertex coordinates, metres): first two coordinates"},
+                    {"variance_ratio", overview_ratio}}},
+      {"keypoints", {{"names", basis.keypoint_names()}, {"landmark", landmarks}, {"top", top}, {"votes", votes},
+                     {"margin", margin}, {"cars_labelled", labelled}, {"confidence", confidence},
+                     {"flip_pairs", basis.flip_pairs()}}},
+      {"problems", problems}};
+  write_data(data / "index.js", "index", index);
+  return summary;
+}
+
+}  // namespace shape
