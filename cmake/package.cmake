@@ -17,7 +17,12 @@ set(CPACK_DEBIAN_PACKAGE_DESCRIPTION
 # interpreter it was built for (its dist-packages path is version specific) and numpy, which it imports.
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS_PRIVATE_DIRS ${PROJECT_BINARY_DIR}/lib)
-set(CPACK_DEBIAN_PACKAGE_DEPENDS "${SHAPEKIT_DEB_PYTHON_DEPENDS}")
+# `shapekit inspect` copies Debian's three.js into every report (libshape/report/write_viewer.h).
+if(SHAPEKIT_DEB_PYTHON_DEPENDS)
+  set(CPACK_DEBIAN_PACKAGE_DEPENDS "${SHAPEKIT_DEB_PYTHON_DEPENDS}, libjs-three")
+else()
+  set(CPACK_DEBIAN_PACKAGE_DEPENDS "libjs-three")
+endif()
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "python3-torch")
 set(CPACK_DEBIAN_PACKAGE_SUGGESTS "libeigen3-dev, nlohmann-json3-dev")
 include(CPack)

@@ -14,6 +14,7 @@ packages=(
   pybind11-dev python3-dev python3-numpy python3-sklearn python3-jsonschema python3-torch
   python3-venv python3-setuptools python3-wheel dpkg-dev
   chromium
+  libjs-three
   clang libclang-rt-14-dev
 )
 
