@@ -1,8 +1,10 @@
 // Evaluation (libshape/eval): mesh quality checks, sampling, silhouette IoU, outer-surface distances, the
 // set evaluation and `shapekit eval`.
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -74,6 +76,10 @@ TEST(MeshQuality, FlippedFacesOfADeformedOctahedron) {
   D = V;
   D.row(4) << 0, 0, -2;  // the top vertex pushed through the bottom: its four faces turn over
   EXPECT_EQ(shape::count_flipped_faces(V, D, F), 4);
+  std::vector<int> uses_top;  // the faces the list must name: those of vertex 4
+  for (int f = 0; f < F.rows(); ++f)
+    if ((F.row(f).array() == 4).any()) uses_top.push_back(f);
+  EXPECT_EQ(shape::flipped_faces(V, D, F), uses_top);
   D = V;
   D.col(0) *= -1;  // mirrored: a face turns over when its normal has n_x² < n_y² + n_z², here all of them
   EXPECT_EQ(shape::count_flipped_faces(V, D, F), 8);
@@ -104,6 +110,15 @@ TEST(MeshQuality, SelfIntersectionsOfTwoTetrahedra) {
   tetrahedron(b, V2, F2);
   append(V, F, V2, F2);
   EXPECT_EQ(shape::count_self_intersections(V, F), 3);
+  // A's bottom face (z = 0, A's face 0 or another, found by its vertices) against B's three side faces.
+  const auto pairs = shape::self_intersecting_pairs(V, F);
+  ASSERT_EQ(pairs.size(), 3u);
+  for (const auto& p : pairs) {
+    EXPECT_LT(p[0], 4);  // a face of A ...
+    EXPECT_GE(p[1], 4);  // ... with one of B
+    EXPECT_TRUE((V(F(p[0], 0), 2) == 0) && (V(F(p[0], 1), 2) == 0) && (V(F(p[0], 2), 2) == 0));
+  }
+  EXPECT_TRUE(std::is_sorted(pairs.begin(), pairs.end()));
   V.bottomRows(4).col(2).array() -= 1.0;  // moved apart
   EXPECT_EQ(shape::count_self_intersections(V, F), 0);
 }
