@@ -142,10 +142,11 @@
 
   // Frames the camera on `object`: a three-quarter view from the front left, the whole object in sight.
   var framed = null;
-  function frame(object, force) {
+  function frame(object, force, extra) {
     object.geometry.computeBoundingSphere();
     var s = object.geometry.boundingSphere.clone();
     s.applyMatrix4(object.matrixWorld);
+    s.radius += extra || 0;
     if (!force && framed && framed.key === SK.state.view && Math.abs(framed.radius - s.radius) < 0.5 * s.radius) {
       render();
       return;
@@ -268,11 +269,23 @@
         });
         panel.appendChild(el('div', { class: 'slider' }, [
           el('label', { for: 'mode' + i, text: 'mode ' + (i + 1) }), input, out]));
-        panel.appendChild(el('div', { class: 'note', text: '\u03c3 = ' + (1000 * c.sigma[i]).toFixed(1) +
-          ' mm\u00b7unit, explains ' + (100 * c.variance_ratio[i]).toFixed(1) + '% of the variance' }));
+        // B_i is a unit vector over all 3n coordinates: 1σ moves the vertices by σ/√n (RMS).
+        panel.appendChild(el('div', { class: 'note', text: '1\u03c3 moves the vertices by ' +
+          (1000 * c.sigma[i] / Math.sqrt(n3 / 3)).toFixed(1) + ' mm (RMS); explains ' +
+          (100 * c.variance_ratio[i]).toFixed(1) + '% of the variance' }));
       })(i);
       panel.appendChild(el('p', {}, [el('button', { text: 'reset', onclick: function () { setView('modes'); } })]));
-      frame(mesh, true);
+      // Framed so that any one mode at ±3σ stays in the picture.
+      var reach = 0;
+      for (var m = 0; m < c.components; ++m) {
+        var far = 0;
+        for (var v = 0; v < n3; v += 3) {
+          var o = m * n3 + v, b = d.basisArray;
+          far = Math.max(far, Math.sqrt(b[o] * b[o] + b[o + 1] * b[o + 1] + b[o + 2] * b[o + 2]));
+        }
+        reach = Math.max(reach, 3 * c.sigma[m] * far);
+      }
+      frame(mesh, true, reach);
       SK.modePositions = function () { return Array.prototype.slice.call(pos.array); };
     });
   }
@@ -556,6 +569,7 @@
       ctx.beginPath();
       ctx.arc(px, py, r, 0, 2 * Math.PI);
       ctx.fill();
+      if (xy.length / 2 <= 60) ctx.fillText(index.cars.name[i], px + r + 2, py + 4);
       overviewPoints.push({ car: i, x: px * rect.width / w, y: py * rect.height / h });
     }
     SK.state.overviewDrawn = overviewPoints.length;
