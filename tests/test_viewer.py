@@ -283,6 +283,20 @@ class Viewer(unittest.TestCase):
         self.assert_canvas_drawn()
         self.assertEqual(b.errors, [])
 
+    def test_without_three_js_inspect_stops_and_no_viewer_skips_it(self):
+        report = os.path.join(self.tmp, "no-three")
+        r = subprocess.run([CLI, "inspect", self.bundle, "--out", report], capture_output=True, text=True,
+                           env=dict(os.environ, SHAPEKIT_THREE_DIR=os.path.join(self.tmp, "nothing")))
+        self.assertEqual(r.returncode, 1, r.stdout + r.stderr)
+        self.assertIn("three.min.js", r.stderr)
+        self.assertIn("libjs-three", r.stderr)
+        self.assertFalse(os.path.exists(report))
+        status, out, err = run("inspect", self.bundle, "--out", report, "--no-viewer")
+        self.assertEqual(status, 0, out + err)
+        self.assertFalse(os.path.exists(os.path.join(report, "viewer.html")))
+        with open(os.path.join(report, "index.html")) as f:
+            self.assertNotIn("viewer.html", f.read())
+
     def test_an_inconsistent_bundle_is_refused(self):
         bundle = os.path.join(self.tmp, "inconsistent")
         shutil.copytree(self.bundle, bundle)

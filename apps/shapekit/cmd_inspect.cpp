@@ -19,7 +19,7 @@ shapekit::Command cmd(
     [](CLI::App& app) {
       auto o = std::make_shared<Options>();
       app.add_option("bundle", o->bundle, "bundle folder (shapekit build --out)")->required();
-      app.add_option("--out", o->out, "report folder (index.html, img/)")->required();
+      app.add_option("--out", o->out, "report folder (index.html, img/, viewer.html, viewer/, data/)")->required();
       app.add_option("--modes", o->report.modes, "modes swept per cluster")->capture_default_str();
       app.add_flag("!--no-viewer", o->report.viewer, "write only the static pages (no viewer.html)");
       app.add_option("--three-dir", o->report.viewer_options.three_dir,

@@ -152,6 +152,7 @@ ReportSummary write_report(const fs::path& bundle, const fs::path& out, const Re
   const fs::path img_dir = out / "img";
   ReportSummary summary;
   summary.problems = bundle_problems(bundle, m, basis);
+  if (opt.viewer) find_three_js(opt.viewer_options.three_dir);  // before any file is written
   const int tw = opt.thumb_width, th = opt.thumb_width * 5 / 8;
   const nlohmann::json& cars = m.at("cars");
   const nlohmann::json& clusters = m.at("clusters");
