@@ -24,6 +24,12 @@ shapekit::Command cmd(
       app.add_flag("!--no-viewer", o->report.viewer, "write only the static pages (no viewer.html)");
       app.add_option("--three-dir", o->report.viewer_options.three_dir,
                      "folder of three.min.js (default: $SHAPEKIT_THREE_DIR, else Debian's libjs-three)");
+      app.add_option("--outer-views", o->report.viewer_options.outer_views,
+                     "cameras of the CAD outer surface behind the distance colours (0: the evaluation's)")
+          ->check(CLI::NonNegativeNumber);
+      app.add_option("--outer-resolution", o->report.viewer_options.outer_resolution,
+                     "their resolution in pixels (0: the evaluation's)")
+          ->check(CLI::NonNegativeNumber);
       return [o] {
         const shape::ReportSummary s = shape::write_report(o->bundle, o->out, o->report);
         for (const std::string& p : s.problems) std::cerr << "shapekit inspect: warning: " << p << "\n";

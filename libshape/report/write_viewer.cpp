@@ -214,7 +214,11 @@ ViewerSummary write_viewer(const fs::path& bundle, const nlohmann::json& m, cons
   if (templV.rows() != n)
     throw Error("'" + templ_path + "': the template has " + std::to_string(templV.rows()) +
                 " vertices, the bundle " + std::to_string(n));
-  const EvalOptions eval = eval_options(m);
+  EvalOptions eval = eval_options(m);
+  if (options.outer_views < 0 || options.outer_resolution < 0)
+    throw Error("viewer: outer_views and outer_resolution must be 0 (the evaluation's) or positive");
+  if (options.outer_views) eval.visibility_views = options.outer_views;
+  if (options.outer_resolution) eval.visibility_resolution = options.outer_resolution;
   nlohmann::json names = nlohmann::json::array(), cluster = nlohmann::json::array(), iou = nlohmann::json::array(),
                  chamfer = nlohmann::json::array(), loo = nlohmann::json::array(), has_file = nlohmann::json::array(),
                  flipped = nlohmann::json::array(), self_int = nlohmann::json::array();

@@ -33,12 +33,22 @@ struct ViewerOptions {
   // Folder holding three.min.js and examples/js/controls/OrbitControls.js. Empty: $SHAPEKIT_THREE_DIR when
   // set, else the folder found when libshape was configured (/usr/share/javascript/three on Debian).
   std::filesystem::path three_dir;
+  // The CAD's outer surface for the distance colours: cameras and their resolution; 0 takes the
+  // evaluation's (the manifest's params.eval). Fewer make a report of thousands of cars quicker to write, at
+  // the price of colours that no longer match the evaluation's figures exactly.
+  int outer_views = 0;
+  int outer_resolution = 0;
 };
 
 struct ViewerSummary {
   int car_files = 0;      // cars with a converted mesh on disk, each one data/car_I.js
   int cars_with_cad = 0;  // of those, the cars whose CAD file was there (distances, overlay)
   std::filesystem::path three_dir;
+  // The CAD's outer surface for the distance colours: cameras and their resolution; 0 takes the
+  // evaluation's (the manifest's params.eval). Fewer make a report of thousands of cars quicker to write, at
+  // the price of colours that no longer match the evaluation's figures exactly.
+  int outer_views = 0;
+  int outer_resolution = 0;
 };
 
 // The folder three.js is copied from (ViewerOptions::three_dir's rule). Throws shape::Error naming the folder
@@ -50,10 +60,10 @@ std::filesystem::path find_three_js(const std::filesystem::path& three_dir);
 // page). A car whose converted mesh is missing gets no data file; a car whose CAD file is missing gets its
 // mesh and flipped and self-intersecting faces, without distances or overlay. Distances to the CAD's outer
 // surface use the outer surface of the bundle's evaluation (eval/evaluate_conversion.h, the manifest's
-// params.eval: same cameras, resolution and depth tolerance); flipped faces are against the manifest's
-// template. Throws shape::Error naming the file when three.js is not found (find_three_js), a converted
+// params.eval: same cameras, resolution and depth tolerance, unless options say otherwise); flipped faces
+// are against the manifest's template. Throws shape::Error naming the file when three.js is not found (find_three_js), a converted
 // mesh or CAD file or the template cannot be read or has the wrong vertex count, kpts_mapping.npy cannot be
-// read, or a file cannot be written.
+// read, an outer-surface option is negative, or a file cannot be written.
 ViewerSummary write_viewer(const std::filesystem::path& bundle, const nlohmann::json& manifest,
                            const ShapeBasis& basis, const std::vector<std::string>& problems,
                            const std::filesystem::path& out, const ViewerOptions& options = {});
