@@ -117,15 +117,20 @@ EvalOptions eval_options(const nlohmann::json& manifest) {
 }
 
 // One car's data file: its mesh, what is wrong with its faces, and (with its CAD) the distance of each
-// vertex to the CAD's outer surface as the evaluation defines it, and the CAD itself.
+// vertex to the CAD's outer surface as the evaluation defines it, and the CAD itself. `counts` receives
+// the number of flipped faces and of self-intersecting pairs (null where the mesh is not a manifold).
 nlohmann::json car_data(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Eigen::MatrixXd& templV,
-                        const fs::path& cad, const EvalOptions& eval) {
+                        const fs::path& cad, const EvalOptions& eval, std::array<nlohmann::json, 2>& counts) {
   nlohmann::json d;
   d["V"] = f32(V);
-  d["flipped"] = u32(flipped_faces(templV, V, F));
+  const std::vector<int> flipped = flipped_faces(templV, V, F);
+  d["flipped"] = u32(flipped);
+  counts = {flipped.size(), nullptr};
   try {
     std::vector<int> faces;
-    for (const auto& p : self_intersecting_pairs(V, F)) faces.insert(faces.end(), p.begin(), p.end());
+    const auto pairs = self_intersecting_pairs(V, F);
+    counts[1] = pairs.size();
+    for (const auto& p : pairs) faces.insert(faces.end(), p.begin(), p.end());
     std::sort(faces.begin(), faces.end());
     faces.erase(std::unique(faces.begin(), faces.end()), faces.end());
     d["self_intersecting"] = u32(faces);
@@ -231,12 +236,14 @@ ViewerSummary write_viewer(const fs::path& bundle, const nlohmann::json& m, cons
     iou.push_back(finite_or_null(number_or_nan(car, "evaluation", "iou")));
     chamfer.push_back(finite_or_null(number_or_nan(car, "evaluation", "chamfer") * 1000));
     loo.push_back(finite_or_null(number_or_nan(car, "loo", "divide_conquer_mm")));
-    flipped.push_back(finite_or_null(number_or_nan(car, "evaluation", "flipped_faces")));
-    self_int.push_back(finite_or_null(number_or_nan(car, "evaluation", "self_intersections")));
     const std::string mesh = car.value("mesh", "");
     const bool present = !mesh.empty() && fs::is_regular_file(bundle / mesh);
     has_file.push_back(present);
-    if (!present) continue;
+    if (!present) {
+      flipped.push_back(nullptr);
+      self_int.push_back(nullptr);
+      continue;
+    }
     Eigen::MatrixXd V;
     Eigen::MatrixXi Fi;
     read_mesh(bundle / mesh, V, Fi);
@@ -244,8 +251,11 @@ ViewerSummary write_viewer(const fs::path& bundle, const nlohmann::json& m, cons
       throw Error("'" + (bundle / mesh).string() + "': " + std::to_string(V.rows()) +
                   " vertices, the bundle's template " + std::to_string(n));
     const fs::path cad = car.value("cad", "");
+    std::array<nlohmann::json, 2> counts;
     write_data(data / ("car_" + std::to_string(i) + ".js"), "car/" + std::to_string(i),
-               car_data(V, F, templV, cad, eval));
+               car_data(V, F, templV, cad, eval, counts));
+    flipped.push_back(counts[0]);
+    self_int.push_back(counts[1]);
     X.row(static_cast<Eigen::Index>(with_mesh.size())) =
         Eigen::Map<const Eigen::RowVectorXd>(Eigen::MatrixXd(V.transpose()).data(), 3 * n);
     ++summary.car_files;

@@ -6,7 +6,8 @@
 //   REPORT/viewer/viewer.js, .css  its script and style (data/viewer/, compiled into libshape)
 //   REPORT/viewer/three.min.js     three.js r111 and its OrbitControls, copied from Debian's libjs-three
 //   REPORT/viewer/OrbitControls.js (three_dir below); REPORT/viewer/three-copyright: Debian's copyright file
-//   REPORT/data/index.js           the whole bundle's small facts: clusters, cars (figures, overview
+//   REPORT/data/index.js           the whole bundle's small facts: clusters, cars (the manifest's figures,
+//                                  flipped faces and self-intersecting pairs counted here, overview
 //                                  coordinates), keypoints (names, top-T vertex table, confidence, pairs),
 //                                  the template's faces, the problems
 //   REPORT/data/cluster_K.js       cluster K's mean shape and PCA basis
