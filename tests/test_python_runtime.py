@@ -6,12 +6,30 @@ the shared data is missing.
 import math
 import os
 import sys
+import tempfile
 
 import numpy as np
 
 from python_test_support import gsnet_release_dir, require_shapekit
 
 shapekit = require_shapekit()
+
+# An error quoting bytes that are not UTF-8 (here a corrupt mesh line) keeps its message, the bytes escaped.
+with tempfile.TemporaryDirectory() as bad:
+    os.makedirs(os.path.join(bad, "merge_mean_car_shape"))
+    os.makedirs(os.path.join(bad, "pca_components"))
+    with open(os.path.join(bad, "merge_mean_car_shape", "merge_mean_car_model_0.obj"), "wb") as f:
+        f.write(b"v 0 0 0\nv 1 0 \xff\xfe\nf 1 2 3\n")
+    open(os.path.join(bad, "pca_components", "new_merge_0_components.npy"), "wb").close()
+    try:
+        shapekit.ShapeBasis(bad)
+        print("FAIL a corrupt bundle loaded")
+        sys.exit(1)
+    except shapekit.Error as e:
+        if "merge_mean_car_model_0.obj" not in str(e) or "\\xff\\xfe" not in str(e):
+            print(f"FAIL non-UTF-8 bytes in an error: {str(e)!r}")
+            sys.exit(1)
+        print(f"ok   non-UTF-8 bytes in an error are escaped: {e}")
 
 GSNET = gsnet_release_dir()
 

@@ -14,18 +14,19 @@
 
 #include "apps/shapekit/command.h"
 #include "apps/shapekit/prepare_options.h"
+#include "apps/shapekit/validators.h"
 #include "libshape/core/error.h"
 #include "libshape/deform/camera_angles.h"
 #include "libshape/deform/deform_options_json.h"
 #include "libshape/deform/deform_preset.h"
 #include "libshape/deform/deform_to_template.h"
-#include "libshape/eval/mesh_quality.h"
 #include "libshape/io/atomic_write.h"
+#include "libshape/io/check_writable.h"
 #include "libshape/io/mesh_files.h"
 #include "libshape/io/read_mesh.h"
 #include "libshape/io/write_mesh.h"
-#include "libshape/mesh/mesh_info.h"
 #include "libshape/mesh/prepare_cad.h"
+#include "libshape/pipeline/records.h"
 #include "libshape/template/load_template.h"
 
 namespace fs = std::filesystem;
@@ -42,10 +43,9 @@ struct Options {
   shape::PrepareOptions prepare;
 };
 
-// --res sets the last stage's resolution (earlier stages keep their ratio to it, σ scales with the pixel
-// area); --iters sets the total step count, split over the stages in their original proportions.
 shape::DeformOptions make_options(const Options& o) {
-  shape::DeformOptions d = shape::deform_preset(o.reference ? "reference" : o.schedule);
+  shape::DeformOptions d =
+      shape::rescale_schedule(shape::deform_preset(o.reference ? "reference" : o.schedule), o.res, o.iters);
   if (o.views > 0) d.views = o.views;
   if (o.views_per_iteration >= 0) d.views_per_iteration = o.views_per_iteration;
   d.seed = o.seed;
@@ -66,33 +66,8 @@ shape::DeformOptions make_options(const Options& o) {
   if (o.init == "template") d.init = shape::DeformInit::Template;
   if (o.init == "ellipsoid") d.init = shape::DeformInit::BoundingEllipsoid;
   if (o.init == "shrink-wrap") d.init = shape::DeformInit::ShrinkWrap;
-  if (o.res > 0) {
-    const double f = static_cast<double>(o.res) / d.stages.back().resolution;
-    for (auto& s : d.stages) {
-      s.resolution = std::max(4, static_cast<int>(std::lround(s.resolution * f)));
-      s.sigma /= f * f;
-    }
-  }
-  if (o.iters > 0) {
-    int total = 0;
-    for (const auto& s : d.stages) total += s.iterations;
-    int left = o.iters;
-    for (size_t i = 0; i < d.stages.size(); ++i) {
-      const int n =
-          i + 1 == d.stages.size()
-              ? left
-              : static_cast<int>(std::lround(static_cast<double>(o.iters) * d.stages[i].iterations / total));
-      d.stages[i].iterations = std::min(n, left);
-      left -= d.stages[i].iterations;
-    }
-  }
+  shape::validate_deform_options(d);
   return d;
-}
-
-nlohmann::json options_json(const shape::DeformOptions& d, const std::string& configuration) {
-  nlohmann::json j = shape::deform_options_to_json(d);
-  j["configuration"] = configuration;
-  return j;
 }
 
 struct Setup {
@@ -100,9 +75,8 @@ struct Setup {
   Eigen::MatrixXi F;
 };
 
-nlohmann::json convert_one(const fs::path& file, const Setup& t, const shape::DeformOptions& d,
-                           const shape::PrepareOptions& prepare, const std::string& configuration,
-                           const fs::path& out_dir) {
+shape::ConversionRecord convert_one(const fs::path& file, const Setup& t, const shape::DeformOptions& d,
+                                    const shape::PrepareOptions& prepare, const fs::path& out_dir) {
   Eigen::MatrixXd rawV, V;
   Eigen::MatrixXi rawF, F;
   shape::read_mesh(file, rawV, rawF);
@@ -110,37 +84,10 @@ nlohmann::json convert_one(const fs::path& file, const Setup& t, const shape::De
   const shape::DeformResult r = shape::deform_to_template(V, F, t.V, t.F, d);
   const std::string stem = file.stem().string();
   shape::write_obj(out_dir / (stem + ".obj"), r.V, r.F);
-
-  nlohmann::json j;
-  j["input"] = file.string();
-  j["output"] = (out_dir / (stem + ".obj")).string();
-  j["parameters"] = options_json(d, configuration);
-  j["parameters"]["prepare"] = shape::to_json(prepare);
-  j["preparation"] = shape::to_json(prep);
-  j["normalization"] = {{"center", {r.center.x(), r.center.y(), r.center.z()}},
-                        {"scale", r.scale},
-                        {"note",
-                         "normalized = (canonical - center) * scale, canonical = the CAD under "
-                         "preparation.frame; the .obj is in "
-                         "the canonical frame, metres"}};
-  j["losses"] = {{"neg_iou", r.iou_loss},
-                 {"laplacian", r.laplacian_loss},
-                 {"flatten", r.flatten_loss},
-                 {"surface", r.surface_loss},
-                 {"total", r.total_loss}};
-  j["surface_faces"] = r.surface_faces;
-  j["iterations"] = r.iterations;
-  j["stage_iou"] = r.stage_iou;
-  j["seconds"] = r.seconds;
-  j["cpu_seconds"] = r.cpu_seconds;
-  const shape::MeshInfo info = shape::mesh_info(r.V, r.F);
-  j["quality"] = {{"train_iou", r.train_iou},
-                  {"closed", info.closed},
-                  {"genus", info.genus ? nlohmann::json(*info.genus) : nlohmann::json(nullptr)},
-                  {"flipped_faces", shape::count_flipped_faces(t.V, r.V, r.F)},
-                  {"self_intersections", shape::count_self_intersections(r.V, r.F)}};
-  shape::write_text_atomically(out_dir / (stem + ".json"), j.dump(2) + "\n");
-  return j;
+  const shape::ConversionRecord rec = shape::make_conversion_record(
+      file.string(), (out_dir / (stem + ".obj")).string(), prepare, prep, d, r, t.V);
+  shape::write_text_atomically(out_dir / (stem + ".json"), nlohmann::json(rec).dump(2) + "\n");
+  return rec;
 }
 
 shapekit::Command cmd(
@@ -154,23 +101,28 @@ shapekit::Command cmd(
       app.add_option("--out", o->out, "output folder (<stem>.obj and <stem>.json per car)")->required();
       app.add_option("--template", o->templ,
                      "template mesh (closed genus 0; default: the 1352-vertex cube sphere)");
-      app.add_option("--views", o->views, "training views (default 32; reference 120)");
+      app.add_option("--views", o->views, "training views (default 32; reference 120)")
+          ->check(shapekit::int_range(1, 100000));
       app.add_option("--views-per-iter", o->views_per_iteration,
-                     "views rendered per step (default 12; 0 = all)");
-      app.add_option("--res", o->res, "final resolution (earlier stages scale with it)");
-      app.add_option("--iters", o->iters, "total optimization steps, split over the stages");
+                     "views rendered per step (default 12; 0 = all)")
+          ->check(shapekit::int_range(0, 100000));
+      app.add_option("--res", o->res, "final resolution (earlier stages scale with it)")
+          ->check(shapekit::int_range(4, 4096));
+      app.add_option("--iters", o->iters, "total optimization steps, split over the stages")
+          ->check(shapekit::int_range(1, 10000000));
       app.add_option("--threads", o->threads, "cars converted in parallel (default 2)")
-          ->check(CLI::Range(1, 256));
-      app.add_option("--seed", o->seed, "seed of the per-step view subsets");
+          ->check(shapekit::int_range(1, 256));
+      app.add_option("--seed", o->seed, "seed of the per-step view subsets")
+          ->check(shapekit::int_range(0, 4294967295LL));
       app.add_option("--surface-weight", o->surface_weight,
                      "weight of the 3D term towards the CAD's outer surface (0: silhouettes only)")
-          ->check(CLI::Range(0.0, 1e6));
+          ->check(shapekit::finite_range(0.0, 1e6));
       app.add_option("--schedule", o->schedule,
                      "quick, default, reference, or stages RES:SIGMA:ITERS[,...] on the default options");
       app.add_option("--repeat-below-iou", o->repeat_below_iou,
                      "repeat a stage (up to 3 times) while the training IoU at its resolution is below this "
                      "and still gaining (0: never)")
-          ->check(CLI::Range(0.0, 1.0));
+          ->check(shapekit::finite_range(0.0, 1.0));
       app.add_option(
           "--cameras", o->cameras,
           "training views from a .npy of (distance, elevation°, azimuth°) rows, SoftRas's look_at "
@@ -184,13 +136,13 @@ shapekit::Command cmd(
       shapekit::add_prepare_options(app, o->prepare);
       return [o] {
         shape::check_frame_options(o->prepare.frame, "shapekit deform");
+        const shape::DeformOptions d = make_options(*o);
+        shape::check_writable_folder(o->out);
         const std::vector<fs::path> inputs(o->cad.begin(), o->cad.end());
         const auto files = shape::list_mesh_files(inputs);
         shape::check_output_folder(o->out, inputs, files, {".obj", ".json"}, "--out");
         Setup t;
         shape::load_template(o->templ, t.V, t.F);
-        const shape::DeformOptions d = make_options(*o);
-        fs::create_directories(o->out);
         std::vector<std::string> errors(files.size());
         std::mutex log;
         int done = 0;
@@ -198,20 +150,15 @@ shapekit::Command cmd(
         for (int i = 0; i < static_cast<int>(files.size()); ++i) {
           std::string line;
           try {
-            const auto j = convert_one(files[i], t, d, o->prepare,
-                                       o->reference ? "softras-reference" : o->schedule, o->out);
+            const shape::ConversionRecord j = convert_one(files[i], t, d, o->prepare, o->out);
             char buf[256];
             std::snprintf(buf, sizeof buf,
                           "ok  %s: train IoU %.4f, loss %.4f, %d steps, %.1f s (%.1f s CPU), %d flipped, %d "
                           "self-intersections",
-                          files[i].stem().string().c_str(), j["quality"]["train_iou"].get<double>(),
-                          j["losses"]["total"].get<double>(), j["iterations"].get<int>(),
-                          j["seconds"].get<double>(), j["cpu_seconds"].get<double>(),
-                          j["quality"]["flipped_faces"].get<int>(),
-                          j["quality"]["self_intersections"].get<int>());
+                          files[i].stem().string().c_str(), j.quality.train_iou, j.losses.total, j.iterations,
+                          j.seconds, j.cpu_seconds, j.quality.flipped_faces, j.quality.self_intersections);
             line = buf;
-            line += "\n      frame: " + shape::describe(shape::canonical_frame_from_json(
-                                            j["preparation"]["frame"], files[i].string()));
+            line += "\n      frame: " + shape::describe(j.preparation.frame);
           } catch (const std::exception& e) {
             errors[i] = e.what();
             line = "FAIL " + files[i].string() + ": " + e.what();

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "apps/shapekit/command.h"
+#include "apps/shapekit/validators.h"
 #include "libshape/report/write_report.h"
 
 namespace {
@@ -20,16 +21,18 @@ shapekit::Command cmd(
       auto o = std::make_shared<Options>();
       app.add_option("bundle", o->bundle, "bundle folder (shapekit build --out)")->required();
       app.add_option("--out", o->out, "report folder (index.html, img/, viewer.html, viewer/, data/)")->required();
-      app.add_option("--modes", o->report.modes, "modes swept per cluster")->capture_default_str();
+      app.add_option("--modes", o->report.modes, "modes swept per cluster")
+          ->capture_default_str()
+          ->check(shapekit::int_range(0, 100));
       app.add_flag("!--no-viewer", o->report.viewer, "write only the static pages (no viewer.html)");
       app.add_option("--three-dir", o->report.viewer_options.three_dir,
                      "folder of three.min.js (default: $SHAPEKIT_THREE_DIR, else Debian's libjs-three)");
       app.add_option("--outer-views", o->report.viewer_options.outer_views,
                      "cameras of the CAD outer surface behind the distance colours (0: the evaluation's)")
-          ->check(CLI::NonNegativeNumber);
+          ->check(shapekit::int_range(0, 100000));
       app.add_option("--outer-resolution", o->report.viewer_options.outer_resolution,
                      "their resolution in pixels (0: the evaluation's)")
-          ->check(CLI::NonNegativeNumber);
+          ->check(shapekit::int_range(0, 16384));
       return [o] {
         const shape::ReportSummary s = shape::write_report(o->bundle, o->out, o->report);
         for (const std::string& p : s.problems) std::cerr << "shapekit inspect: warning: " << p << "\n";

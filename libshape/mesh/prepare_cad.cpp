@@ -9,34 +9,48 @@
 
 namespace shape {
 
-nlohmann::json to_json(const CadPreparation& p) {
-  const CleanReport& c = p.clean;
-  const DecimateReport& d = p.decimate;
-  return {{"frame", to_json(p.frame)},
-          {"clean",
-           {{"input_vertices", c.input_vertices},
-            {"input_faces", c.input_faces},
-            {"welded_vertices", c.welded_vertices},
-            {"unreferenced_vertices", c.unreferenced_vertices},
-            {"degenerate_faces", c.degenerate_faces},
-            {"duplicate_faces", c.duplicate_faces},
-            {"output_vertices", c.output_vertices},
-            {"output_faces", c.output_faces}}},
-          {"close_holes",
-           {{"loops", p.holes.loops}, {"closed", p.holes.closed}, {"added_faces", p.holes.added_faces}}},
-          {"decimate",
-           {{"input_faces", d.input_faces},
-            {"manifold_faces", d.manifold_faces},
-            {"non_manifold_faces", d.non_manifold_faces},
-            {"output_faces", d.output_faces}}},
-          {"cpu_seconds",
-           {{"clean", p.clean_seconds}, {"frame", p.frame_seconds}, {"decimate", p.decimate_seconds}}}};
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(CleanReport, input_vertices, input_faces, welded_vertices,
+                                   unreferenced_vertices, degenerate_faces, duplicate_faces, output_vertices,
+                                   output_faces)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(CloseHolesReport, loops, closed, added_faces)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(DecimateReport, input_faces, manifold_faces, non_manifold_faces,
+                                   output_faces)
+
+void to_json(nlohmann::json& j, const CadPreparation& p) {
+  j = {{"frame", p.frame},
+       {"clean", p.clean},
+       {"close_holes", p.holes},
+       {"decimate", p.decimate},
+       {"cpu_seconds",
+        {{"clean", p.clean_seconds}, {"frame", p.frame_seconds}, {"decimate", p.decimate_seconds}}}};
 }
 
-nlohmann::json to_json(const PrepareOptions& o) {
-  return {{"up", o.frame.up},         {"front", o.frame.front},      {"unit", o.frame.unit},
-          {"length", o.frame.length}, {"center", o.frame.center},    {"weld_tolerance", o.weld_tolerance},
-          {"max_faces", o.max_faces}, {"close_holes", o.close_holes}};
+void from_json(const nlohmann::json& j, CadPreparation& p) {
+  j.at("frame").get_to(p.frame);
+  j.at("clean").get_to(p.clean);
+  j.at("close_holes").get_to(p.holes);
+  j.at("decimate").get_to(p.decimate);
+  const nlohmann::json& t = j.at("cpu_seconds");
+  t.at("clean").get_to(p.clean_seconds);
+  t.at("frame").get_to(p.frame_seconds);
+  t.at("decimate").get_to(p.decimate_seconds);
+}
+
+void to_json(nlohmann::json& j, const PrepareOptions& o) {
+  j = {{"up", o.frame.up},         {"front", o.frame.front},      {"unit", o.frame.unit},
+       {"length", o.frame.length}, {"center", o.frame.center},    {"weld_tolerance", o.weld_tolerance},
+       {"max_faces", o.max_faces}, {"close_holes", o.close_holes}};
+}
+
+void from_json(const nlohmann::json& j, PrepareOptions& o) {
+  j.at("up").get_to(o.frame.up);
+  j.at("front").get_to(o.frame.front);
+  j.at("unit").get_to(o.frame.unit);
+  j.at("length").get_to(o.frame.length);
+  j.at("center").get_to(o.frame.center);
+  j.at("weld_tolerance").get_to(o.weld_tolerance);
+  j.at("max_faces").get_to(o.max_faces);
+  j.at("close_holes").get_to(o.close_holes);
 }
 
 CadPreparation prepare_cad(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const PrepareOptions& o,

@@ -32,10 +32,14 @@ struct CadPreparation {
   double clean_seconds = 0, frame_seconds = 0, decimate_seconds = 0;  // CPU time of the calling thread
 };
 
-// The record of a preparation (sidecar JSON "preparation", manifest): {"frame", "clean", "decimate"}.
-nlohmann::json to_json(const CadPreparation& p);
-// The options as they enter cache keys and records.
-nlohmann::json to_json(const PrepareOptions& o);
+// The records' JSON forms: a preparation {"frame", "clean", "close_holes", "decimate", "cpu_seconds"} (the
+// conversion record's "preparation", pipeline/records.h) and the options, flat (its "prepare", and what
+// enters the conversion's cache key). from_json throws nlohmann's exceptions on a missing key or a wrong
+// type, and shape::Error on a bad frame (canonical_frame.h).
+void to_json(nlohmann::json& j, const CadPreparation& p);
+void from_json(const nlohmann::json& j, CadPreparation& p);
+void to_json(nlohmann::json& j, const PrepareOptions& o);
+void from_json(const nlohmann::json& j, PrepareOptions& o);
 
 // Cleans V n×3, F m×3, closes holes when options.close_holes > 0, decimates to options.max_faces when above it, and maps the result to the canonical
 // frame: outV (metres, canonical frame), outF overwritten. The frame is computed on the cleaned model

@@ -8,7 +8,10 @@
 //   cluster     k-means over the converted meshes (cluster/clustering.h) → clusters.json
 //   pca         per-cluster PCA and the bundle's means and bases (pca/shape_space.h) → merge_mean_car_shape/,
 //               pca_components/, basis.json
-//   landmarks   the 66-keypoint vote (landmarks/landmark_job.h) → kpts_mapping/, landmarks.json
+//   landmarks   the 66-keypoint vote (landmarks/landmark_job.h) → kpts_mapping/, landmarks.json, and the
+//               table's names, flip pairs and confidence (landmarks/keypoint_semantics.h) → keypoints.json;
+//               or, with landmarks_from, another bundle's table transferred (landmarks/transfer_landmarks.h)
+//   (template)  the template's left/right vertex map (template/mirror_record.h) → mirror.npy
 //   manifest    manifest.json: inputs with content hashes, every parameter, tool version, template hash,
 //               per-car metrics (IoU, surface distances, cluster, LOO error), per-cluster figures, landmark
 //               figures (errors, per-keypoint vote margins), timings, the hash of every bundle file, and
@@ -19,6 +22,14 @@
 // where it stopped, and no file that looks complete is ever half-written (all writes are atomic, stamps come
 // last). One build at a time may write a bundle (a lock under steps/).
 //
+// Cars are converted and evaluated `threads` at a time, each car on one thread (its views serial), as
+// `shapekit deform` does; results do not depend on the thread count.
+//
+// Failure containment: a car whose conversion or evaluation fails is recorded in the manifest with status
+// "failed" and its error, and is not cached (a rerun retries it). Unless allow_failures is set, the build
+// then stops (after writing the manifest) with an error naming the car; with it, the bundle is built from
+// the other cars.
+//
 // Scale-out: with shard_count = n > 1 the run converts and evaluates only the cars whose index in
 // car_models.csv is ≡ shard_index (mod n) and stops (manifest.json then says "complete": false). A run with
 // from_shards imports every finished car whose key matches from those bundles, computes what is missing, and
@@ -27,15 +38,15 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include "libshape/cluster/clustering.h"
 #include "libshape/deform/deform_to_template.h"
 #include "libshape/eval/evaluate_conversion.h"
+#include "libshape/landmarks/robust_vote.h"
 #include "libshape/landmarks/vote_landmarks.h"
 #include "libshape/mesh/prepare_cad.h"
 #include "libshape/pca/pca.h"
 #include "libshape/pipeline/progress_log.h"
+#include "libshape/pipeline/records.h"
 
 namespace shape {
 
@@ -50,6 +61,7 @@ struct BuildOptions {
   ClusterOptions cluster;
   PcaOptions pca;
   VoteOptions vote;
+  RobustVoteOptions robust;  // which annotations the vote sets aside (landmarks/robust_vote.h)
   std::string landmark_split = "all";
   // With landmarks_from (a bundle of the same template topology): its landmark table carried over with a
   // confidence per landmark (landmarks/transfer_landmarks.h) instead of the vote; annotations and
@@ -58,21 +70,35 @@ struct BuildOptions {
   std::filesystem::path gsnet;  // optional GSNet release folder to compare with (evaluation and landmarks)
   int shard_index = 0, shard_count = 1;
   std::vector<std::filesystem::path> from_shards;
+  int threads = 2;              // cars at a time, >= 1
+  bool allow_failures = false;  // build the bundle from the cars that did not fail
 };
 
 struct BuildSummary {
-  nlohmann::json manifest;
-  int cars = 0;                                // cars this run was responsible for
-  int computed = 0, reused = 0, imported = 0;  // conversions computed, skipped as done, taken from shards
-  bool complete = false;                       // false for a shard run
+  Manifest manifest;      // what manifest.json holds
+  RunCounts run;          // = manifest.run
+  bool complete = false;  // false for a shard run
 };
 
-// Runs the build. Throws shape::Error on bad options (shard index out of range, shards combined with
-// from_shards, bad frame options (mesh/canonical_frame.h, check_frame_options), a missing input), on a CAD
-// model that cannot be prepared (mesh/prepare_cad.h), on a CAD model listed in car_models.csv without a CAD
-// file in cad_dir, and
-// on any step's error (naming the car where there is one). What finished before the error stays cached.
+// Checks every option and input before any work: shard i/n, shards combined with from_shards, the frame
+// options (mesh/canonical_frame.h, check_frame_options), the face budget and hole size, the input files and
+// folders (annotations and intrinsics for a full build without landmarks_from, the landmarks_from bundle,
+// shard bundles, the GSNet folder), the landmark split (all, a or b), the options of every step (deform,
+// evaluation, clustering with k no more than the cars, PCA, vote, robust vote), threads, and that `out` can
+// be created and written. Throws shape::Error naming the option or file.
+void validate_build_options(const BuildOptions& options);
+
+// Runs the build. Throws shape::Error on bad options (validate_build_options), on a CAD model listed in
+// car_models.csv without a CAD file in cad_dir, on a failed car unless allow_failures (naming the car and
+// its error; a CAD model that cannot be prepared, mesh/prepare_cad.h, is a failed car), and on any
+// whole-set step's error. What finished before the error stays cached.
 BuildSummary build_bundle(const BuildOptions& options, ProgressLog& log);
+
+// The cache key of one car's conversion: its CAD content, the template, the tool version and every
+// PrepareOptions and DeformOptions field (through their JSON records, mesh/prepare_cad.h and
+// deform/deform_options_json.h).
+std::string conversion_key(const std::string& cad_sha256, const std::string& template_sha256,
+                           const PrepareOptions& prepare, const DeformOptions& options);
 
 // Named presets of the evaluation (the demo on the synthetic set uses "quick"): "quick", "default".
 // Conversion schedules: deform/deform_preset.h. Throws shape::Error naming the text when it is neither.

@@ -1,5 +1,7 @@
 #include "libshape/pipeline/validate_bundle.h"
 
+#include <optional>
+
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -11,6 +13,7 @@
 #include "libshape/io/npy.h"
 #include "libshape/io/read_mesh.h"
 #include "libshape/landmarks/keypoint_semantics.h"
+#include "libshape/pipeline/records.h"
 #include "libshape/pipeline/sha256.h"
 #include "libshape/template/mirror_record.h"
 
@@ -213,67 +216,56 @@ BundleReport validate_bundle(const fs::path& dir) {
     }
   }
 
-  // Manifest.
+  // Manifest, read as the one record build writes (pipeline/records.h): a missing key or a wrong type is
+  // a failure naming the key, not a blank.
   if (fs::exists(dir / "manifest.json")) {
     rep.ours = true;
-    nlohmann::json m;
+    std::optional<Manifest> read;
     try {
-      std::ifstream in(dir / "manifest.json");
-      m = nlohmann::json::parse(in);
-    } catch (const std::exception& e) {
-      c.fail("manifest.json", std::string("not JSON (") + e.what() + ")");
+      read = read_manifest(dir);
+    } catch (const Error& e) {
+      c.fail("manifest.json", e.what());
     }
-    if (m.is_object()) {
-      try {
-        for (const auto& [f, sha] : m.at("files").items()) {
-          if (!fs::exists(dir / f))
-            c.fail("manifest.json", "lists '" + f + "', which is missing");
-          else if (sha256_file(dir / f) != sha.get<std::string>())
-            c.fail(f, "SHA-256 differs from the manifest's");
+    if (read) {
+      const Manifest& m = *read;
+      for (const auto& [f, sha] : m.files) {
+        if (!fs::exists(dir / f))
+          c.fail("manifest.json", "lists '" + f + "', which is missing");
+        else if (sha256_file(dir / f) != sha)
+          c.fail(f, "SHA-256 differs from the manifest's");
+      }
+      if (n >= 0 && m.templ.vertices != n)
+        c.fail("manifest.json", "template has " + std::to_string(m.templ.vertices) + " vertices, the means " +
+                                    std::to_string(n));
+      if (F0.size() && m.templ.faces_sha256 != faces_sha256(F0))
+        c.fail("manifest.json", "template faces_sha256 differs from the means' faces");
+      const MirrorRecord& mr = m.templ.mirror;
+      if (mr.symmetric && !fs::exists(dir / "mirror.npy"))
+        c.fail("manifest.json", "the template is symmetric but mirror.npy is missing");
+      if (mr.symmetric && mirror.size() &&
+          std::vector<int>(mirror.data(), mirror.data() + mirror.size()) != mr.map)
+        c.fail("mirror.npy", "differs from the manifest's mirror map");
+      if (m.complete) {
+        if (static_cast<int>(m.clusters.size()) != rep.clusters)
+          c.fail("manifest.json", std::to_string(m.clusters.size()) + " clusters listed, " +
+                                      std::to_string(rep.clusters) + " means found");
+        std::set<std::string> seen;
+        for (const ClusterSummary& cl : m.clusters) {
+          const std::string where = "manifest.json";
+          const std::string k = std::to_string(cl.index);
+          if (basis_rows.count(cl.index) && basis_rows[cl.index] != cl.components)
+            c.fail(where, "cluster " + k + " lists " + std::to_string(cl.components) +
+                              " components, its basis has " + std::to_string(basis_rows[cl.index]));
+          if (cl.variance.size() != static_cast<size_t>(cl.components) ||
+              cl.variance_ratio.size() != static_cast<size_t>(cl.components))
+            c.fail(where, "cluster " + k + ": not one variance per component");
+          for (double r : cl.variance_ratio)
+            if (!(r >= 0 && r <= 1)) c.fail(where, "cluster " + k + ": a variance ratio outside [0, 1]");
+          if (static_cast<int>(cl.members.size()) != cl.size)
+            c.fail(where, "cluster " + k + ": size differs from its member count");
+          for (const auto& mem : cl.members)
+            if (!seen.insert(mem).second) c.fail(where, "car '" + mem + "' is a member of two clusters");
         }
-        const auto& t = m.at("template");
-        if (n >= 0 && t.at("vertices").get<int>() != n)
-          c.fail("manifest.json", "template has " + std::to_string(t.at("vertices").get<int>()) +
-                                      " vertices, the means " + std::to_string(n));
-        if (t.contains("faces_sha256") && F0.size() &&
-            t.at("faces_sha256").get<std::string>() != faces_sha256(F0))
-          c.fail("manifest.json", "template faces_sha256 differs from the means' faces");
-        if (t.contains("mirror")) {
-          const MirrorRecord mr = t.at("mirror").get<MirrorRecord>();
-          if (mr.symmetric && !fs::exists(dir / "mirror.npy"))
-            c.fail("manifest.json", "the template is symmetric but mirror.npy is missing");
-          if (mr.symmetric && mirror.size() &&
-              std::vector<int>(mirror.data(), mirror.data() + mirror.size()) != mr.map)
-            c.fail("mirror.npy", "differs from the manifest's mirror map");
-        }
-        if (m.value("complete", false)) {
-          const auto& clusters = m.at("clusters");
-          if (static_cast<int>(clusters.size()) != rep.clusters)
-            c.fail("manifest.json", std::to_string(clusters.size()) + " clusters listed, " +
-                                        std::to_string(rep.clusters) + " means found");
-          std::set<std::string> seen;
-          for (const auto& cl : clusters) {
-            const int k = cl.at("index").get<int>();
-            const std::string where = "manifest.json";
-            const int comps = cl.at("components").get<int>();
-            if (basis_rows.count(k) && basis_rows[k] != comps)
-              c.fail(where, "cluster " + std::to_string(k) + " lists " + std::to_string(comps) +
-                                " components, its basis has " + std::to_string(basis_rows[k]));
-            if (cl.at("variance").size() != static_cast<size_t>(comps) ||
-                cl.at("variance_ratio").size() != static_cast<size_t>(comps))
-              c.fail(where, "cluster " + std::to_string(k) + ": not one variance per component");
-            for (const auto& r : cl.at("variance_ratio"))
-              if (!(r.get<double>() >= 0 && r.get<double>() <= 1))
-                c.fail(where, "cluster " + std::to_string(k) + ": a variance ratio outside [0, 1]");
-            if (static_cast<int>(cl.at("members").size()) != cl.at("size").get<int>())
-              c.fail(where, "cluster " + std::to_string(k) + ": size differs from its member count");
-            for (const auto& mem : cl.at("members"))
-              if (!seen.insert(mem.get<std::string>()).second)
-                c.fail(where, "car '" + mem.get<std::string>() + "' is a member of two clusters");
-          }
-        }
-      } catch (const nlohmann::json::exception& e) {
-        c.fail("manifest.json", std::string("not a shapekit manifest (") + e.what() + ")");
       }
     }
   }

@@ -10,6 +10,7 @@
 #include <iterator>
 #include <limits>
 #include <map>
+#include <optional>
 
 #include "libshape/core/error.h"
 #include "libshape/eval/evaluate_conversion.h"
@@ -93,27 +94,11 @@ std::string read_bytes(const fs::path& path) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-// A figure that may be absent (null) in the manifest: NaN then, written as null by nlohmann.
-double number_or_nan(const nlohmann::json& j, const char* object, const char* key) {
-  if (!j.contains(object) || !j[object].is_object()) return std::numeric_limits<double>::quiet_NaN();
-  const nlohmann::json& o = j[object];
-  return o.contains(key) && o[key].is_number() ? o[key].get<double>() : std::numeric_limits<double>::quiet_NaN();
-}
-
 nlohmann::json finite_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 
-EvalOptions eval_options(const nlohmann::json& manifest) {
-  EvalOptions o;
-  const nlohmann::json& e = manifest.at("params").at("eval");
-  o.camera_distance = e.value("camera_distance", o.camera_distance);
-  o.viewing_angle_deg = e.value("viewing_angle_deg", o.viewing_angle_deg);
-  o.phase = e.value("phase", o.phase);
-  o.visibility_views = e.value("visibility_views", o.visibility_views);
-  o.visibility_resolution = e.value("visibility_resolution", o.visibility_resolution);
-  o.depth_tolerance = e.value("depth_tolerance", o.depth_tolerance);
-  o.cad_candidates = e.value("cad_candidates", o.cad_candidates);
-  o.seed = e.value("seed", o.seed);
-  return o;
+template <typename T, typename F>
+nlohmann::json field_or_null(const std::optional<T>& record, F field) {
+  return record ? finite_or_null(static_cast<double>(field(*record))) : nlohmann::json();
 }
 
 // One car's data file: its mesh, what is wrong with its faces, and (with its CAD) the distance of each
@@ -173,9 +158,11 @@ fs::path find_three_js(const fs::path& three_dir) {
   return dir;
 }
 
-ViewerSummary write_viewer(const fs::path& bundle, const nlohmann::json& m, const ShapeBasis& basis,
+ViewerSummary write_viewer(const fs::path& bundle, const Manifest& m, const ShapeBasis& basis,
                            const std::vector<std::string>& problems, const fs::path& out,
                            const ViewerOptions& options) {
+  if (!m.landmarks)
+    throw Error("'" + (bundle / "manifest.json").string() + "': no landmarks (an incomplete bundle)");
   ViewerSummary summary;
   summary.three_dir = find_three_js(options.three_dir);
   const fs::path assets = out / "viewer", data = out / "data";
@@ -194,10 +181,10 @@ ViewerSummary write_viewer(const fs::path& bundle, const nlohmann::json& m, cons
   // Clusters: the mean and basis files, the figures in the index.
   nlohmann::json clusters = nlohmann::json::array();
   std::map<std::string, int> car_index;
-  const nlohmann::json& cars = m.at("cars");
-  for (std::size_t i = 0; i < cars.size(); ++i) car_index[cars[i].at("name").get<std::string>()] = static_cast<int>(i);
+  const std::vector<CarRecord>& cars = m.cars;
+  for (std::size_t i = 0; i < cars.size(); ++i) car_index[cars[i].name] = static_cast<int>(i);
   for (int k = 0; k < K; ++k) {
-    const nlohmann::json& c = m.at("clusters").at(k);
+    const ClusterSummary& c = m.clusters.at(k);
     const int nk = basis.components(k);
     Eigen::MatrixXd mean = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>(
         S.row(k).data(), n, 3);
@@ -205,21 +192,21 @@ ViewerSummary write_viewer(const fs::path& bundle, const nlohmann::json& m, cons
     write_data(data / ("cluster_" + std::to_string(k) + ".js"), "cluster/" + std::to_string(k),
                {{"mean", f32(mean)}, {"basis", f32(B)}, {"components", nk}});
     nlohmann::json sigma = nlohmann::json::array(), members = nlohmann::json::array();
-    for (int i = 0; i < nk; ++i) sigma.push_back(std::sqrt(std::max(0.0, c.at("variance").at(i).get<double>())));
-    for (const auto& name : c.at("members")) members.push_back(car_index.at(name.get<std::string>()));
+    for (int i = 0; i < nk; ++i) sigma.push_back(std::sqrt(std::max(0.0, c.variance.at(i))));
+    for (const std::string& name : c.members) members.push_back(car_index.at(name));
     clusters.push_back({{"index", k}, {"components", nk}, {"sigma", sigma}, {"members", members},
-                        {"variance_ratio", c.at("variance_ratio")}, {"loo_mm", c.value("loo_mm", nlohmann::json())}});
+                        {"variance_ratio", c.variance_ratio}, {"loo_mm", finite_or_null(c.loo_mm)}});
   }
 
   // Cars: figures, data files, and the overview's coordinates (PCA of all converted meshes).
   Eigen::MatrixXd templV;
   Eigen::MatrixXi templF;
-  const std::string templ_path = m.at("template").value("path", "(default)");
+  const std::string& templ_path = m.templ.path;
   load_template(templ_path == "(default)" ? fs::path() : fs::path(templ_path), templV, templF);
   if (templV.rows() != n)
     throw Error("'" + templ_path + "': the template has " + std::to_string(templV.rows()) +
                 " vertices, the bundle " + std::to_string(n));
-  EvalOptions eval = eval_options(m);
+  EvalOptions eval = m.params.eval;
   if (options.outer_views < 0 || options.outer_resolution < 0)
     throw Error("viewer: outer_views and outer_resolution must be 0 (the evaluation's) or positive");
   if (options.outer_views) eval.visibility_views = options.outer_views;
@@ -230,14 +217,15 @@ ViewerSummary write_viewer(const fs::path& bundle, const nlohmann::json& m, cons
   Eigen::MatrixXd X(static_cast<Eigen::Index>(cars.size()), 3 * n);  // rows: the cars with a mesh
   std::vector<int> with_mesh;
   for (std::size_t i = 0; i < cars.size(); ++i) {
-    const nlohmann::json& car = cars[i];
-    names.push_back(car.at("name"));
-    cluster.push_back(car.value("cluster", nlohmann::json()));
-    iou.push_back(finite_or_null(number_or_nan(car, "evaluation", "iou")));
-    chamfer.push_back(finite_or_null(number_or_nan(car, "evaluation", "chamfer") * 1000));
-    loo.push_back(finite_or_null(number_or_nan(car, "loo", "divide_conquer_mm")));
-    const std::string mesh = car.value("mesh", "");
-    const bool present = !mesh.empty() && fs::is_regular_file(bundle / mesh);
+    const CarRecord& car = cars[i];
+    names.push_back(car.name);
+    cluster.push_back(car.cluster ? nlohmann::json(*car.cluster) : nlohmann::json());
+    iou.push_back(field_or_null(car.evaluation, [](const ShapeEval& e) { return e.iou; }));
+    chamfer.push_back(field_or_null(car.evaluation, [](const ShapeEval& e) { return 1000 * e.chamfer; }));
+    loo.push_back(field_or_null(car.loo, [](const CarLoo& l) { return l.divide_conquer_mm; }));
+    const std::string& mesh = car.mesh;
+    const bool present =
+        car.status == CarStatus::Converted && !mesh.empty() && fs::is_regular_file(bundle / mesh);
     has_file.push_back(present);
     if (!present) {
       flipped.push_back(nullptr);
@@ -250,7 +238,7 @@ ViewerSummary write_viewer(const fs::path& bundle, const nlohmann::json& m, cons
     if (V.rows() != n)
       throw Error("'" + (bundle / mesh).string() + "': " + std::to_string(V.rows()) +
                   " vertices, the bundle's template " + std::to_string(n));
-    const fs::path cad = car.value("cad", "");
+    const fs::path cad = car.cad;
     std::array<nlohmann::json, 2> counts;
     write_data(data / ("car_" + std::to_string(i) + ".js"), "car/" + std::to_string(i),
                car_data(V, F, templV, cad, eval, counts));
@@ -291,11 +279,10 @@ ViewerSummary write_viewer(const fs::path& bundle, const nlohmann::json& m, cons
     for (const auto& c : cands) t.push_back({c.vertex, c.votes});
     top.push_back(t);
   }
-  const nlohmann::json& lk = m.at("landmarks").at("keypoints");
-  for (const auto& k : lk) {
-    votes.push_back(k.value("votes", 0LL));
-    margin.push_back(k.value("margin", 0LL));
-    labelled.push_back(k.value("cars_labelled", 0));
+  for (const LandmarkKeypoint& k : m.landmarks->keypoints) {
+    votes.push_back(k.votes);
+    margin.push_back(k.margin);
+    labelled.push_back(k.cars_labelled);
   }
   const Eigen::VectorXd& conf = basis.landmark_confidence();
   nlohmann::json confidence = nlohmann::json::array();
@@ -306,8 +293,8 @@ ViewerSummary write_viewer(const fs::path& bundle, const nlohmann::json& m, cons
   nlohmann::json index = {
       {"format", "shapekit-viewer 1"},
       {"bundle", fs::absolute(bundle).lexically_normal().string()},
-      {"version", m.value("version", "")},
-      {"created", m.value("created", "")},
+      {"version", m.version},
+      {"created", m.created},
       {"frame", "CAD frame: x width, y height (pointing down), z length; metres. Shown upright: rotated by pi about z"},
       {"vertices", n},
       {"faces", u32(F)},

@@ -24,8 +24,7 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
+#include "libshape/pipeline/records.h"
 #include "libshape/runtime/shape_basis.h"
 
 namespace shape {
@@ -57,15 +56,16 @@ struct ViewerSummary {
 std::filesystem::path find_three_js(const std::filesystem::path& three_dir);
 
 // Writes the viewer of `bundle` into `out`, every file atomically. `manifest` is the bundle's complete
-// manifest.json, `basis` ShapeBasis::load of the bundle, `problems` what bundle_problems found (shown on the
-// page). A car whose converted mesh is missing gets no data file; a car whose CAD file is missing gets its
+// manifest.json (landmarks present), `basis` ShapeBasis::load of the bundle, `problems` what bundle_problems found (shown on the
+// page). A car whose conversion failed or whose converted mesh is missing gets no data file; a car whose CAD file is missing gets its
 // mesh and flipped and self-intersecting faces, without distances or overlay. Distances to the CAD's outer
 // surface use the outer surface of the bundle's evaluation (eval/evaluate_conversion.h, the manifest's
 // params.eval: same cameras, resolution and depth tolerance, unless options say otherwise); flipped faces
-// are against the manifest's template. Throws shape::Error naming the file when three.js is not found (find_three_js), a converted
+// are against the manifest's template. Throws shape::Error naming the file when the manifest has no
+// landmarks, three.js is not found (find_three_js), a converted
 // mesh or CAD file or the template cannot be read or has the wrong vertex count, kpts_mapping.npy cannot be
 // read, an outer-surface option is negative, or a file cannot be written.
-ViewerSummary write_viewer(const std::filesystem::path& bundle, const nlohmann::json& manifest,
+ViewerSummary write_viewer(const std::filesystem::path& bundle, const Manifest& manifest,
                            const ShapeBasis& basis, const std::vector<std::string>& problems,
                            const std::filesystem::path& out, const ViewerOptions& options = {});
 
