@@ -301,7 +301,7 @@ class Viewer(unittest.TestCase):
         bundle = os.path.join(self.tmp, "inconsistent")
         shutil.copytree(self.bundle, bundle)
         manifest = dict(self.manifest)
-        manifest["clusters"] = [dict(c) for c in self.manifest["clusters"]]
+        manifest["clusters"] = [json.loads(json.dumps(c)) for c in self.manifest["clusters"]]
         manifest["clusters"][0]["components"] += 1
         with open(os.path.join(bundle, "manifest.json"), "w") as f:
             json.dump(manifest, f)
@@ -310,6 +310,18 @@ class Viewer(unittest.TestCase):
         self.assertIn("manifest.json", err)
         self.assertIn("components", err)
         self.assertIn("inconsistent", err)
+
+        # A member that is no car of the manifest; a size other than the member count.
+        for edit, reason in ((lambda c: c["members"].__setitem__(0, "no-such-car"), "no-such-car"),
+                             (lambda c: c.update(size=c["size"] + 1), "size")):
+            manifest["clusters"] = [json.loads(json.dumps(c)) for c in self.manifest["clusters"]]
+            edit(manifest["clusters"][0])
+            with open(os.path.join(bundle, "manifest.json"), "w") as f:
+                json.dump(manifest, f)
+            status, out, err = run("inspect", bundle, "--out", os.path.join(self.tmp, "r-inconsistent"))
+            self.assertEqual(status, 1, out + err)
+            self.assertIn(reason, err)
+            self.assertIn("inconsistent", err)
 
         with open(os.path.join(bundle, "manifest.json"), "w") as f:
             json.dump(self.manifest, f)
