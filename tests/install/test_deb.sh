@@ -29,7 +29,7 @@ echo "built $(basename "$deb") ($(du -h "$deb" | cut -f1))"
 depends=$(dpkg-deb --field "$deb" Depends)
 echo "Depends: $depends"
 names=$(tr ',' '\n' <<<"$depends" | sed 's/^ *//; s/ .*//')
-for dep in libc6 libstdc++6 libgomp1 libassimp5 libssl3 python3 python3-numpy; do
+for dep in libc6 libstdc++6 libgomp1 libassimp5 libssl3 python3 python3-numpy libjs-three; do
   grep -qxF "$dep" <<<"$names" || fail "Depends lacks $dep"
 done
 grep -q "shape" <<<"$names" && fail "Depends names the package itself"
