@@ -235,9 +235,9 @@ class Viewer(unittest.TestCase):
 
     def test_static_pictures_are_framed_around_their_mesh(self):
         img = os.path.join(self.report, "img")
-        shaded = [f for f in sorted(os.listdir(img)) if "_sil" not in f]
-        self.assertTrue(any("_mode" in f for f in shaded))
-        touched = [f for f in shaded if border_touched(os.path.join(img, f))]
+        pictures = sorted(os.listdir(img))
+        self.assertTrue(any("_mode" in f for f in pictures) and any("_sil" in f for f in pictures))
+        touched = [f for f in pictures if border_touched(os.path.join(img, f))]
         self.assertEqual(touched, [])
 
     def test_a_missing_mesh_is_stated_and_drawn_around(self):

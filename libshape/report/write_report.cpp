@@ -359,11 +359,13 @@ ReportSummary write_report(const fs::path& bundle, const fs::path& out, const Re
     pictures.emplace_back(cad_file,
                           render_shaded(cV, cF, report_view(cV, 20, 140, S * 8 / 5, S), S * 8 / 5, S, kCad));
     html << figure(img_tag(cad_file, name + " CAD", S * 8 / 5, S), "CAD model");
+    Eigen::MatrixXd both(cV.rows() + V.rows(), 3);  // framed around both, so neither is cut off
+    both << cV, V;
     for (int v = 0; v < 3; ++v) {
       double iou = 0;
       const std::string file = "car_" + name + "_sil" + std::to_string(v) + ".png";
       pictures.emplace_back(file, render_silhouette_overlay(
-                                      cV, cF, V, F, report_view(cV, views[v][0], views[v][1], S, S), S, iou));
+                                      cV, cF, V, F, report_view(both, views[v][0], views[v][1], S, S), S, iou));
       char cap[96];
       std::snprintf(cap, sizeof cap, "%s: IoU %.3f", view_names[v], iou);
       html << figure(img_tag(file, name + " " + view_names[v], S, S), cap);
