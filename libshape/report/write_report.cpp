@@ -10,7 +10,6 @@
 
 #include "libshape/core/error.h"
 #include "libshape/io/atomic_write.h"
-#include "libshape/io/npy.h"
 #include "libshape/io/read_mesh.h"
 #include "libshape/pipeline/records.h"
 #include "libshape/report/bundle_problems.h"
@@ -95,30 +94,25 @@ Image landmark_picture(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const
   return img;
 }
 
-// A cluster's mean shape and its PCA modes as V×3 displacements per unit coefficient, read from the bundle's
-// files (GSNet's layout, runtime/shape_basis.h); a cluster of one car has no mode.
+// A cluster's mean shape and its PCA modes as V×3 displacements per unit coefficient, from the bundle as the
+// runtime loaded it (runtime/shape_basis.h: GSNet's layout, checked); a cluster of one car has no mode.
 struct ClusterShapes {
   Eigen::MatrixXd mean;
   Eigen::MatrixXi F;
   std::vector<Eigen::MatrixXd> modes;
 };
 
-ClusterShapes read_cluster_shapes(const fs::path& bundle, int k) {
+ClusterShapes cluster_shapes(const ShapeBasis& basis, int k) {
+  using Rows3 = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+  const RowMatrixXd& S = basis.stacked();  // mean_k in row k, component c in row K + c, vertex-major
+  const auto mesh = [&](Eigen::Index row) {
+    return Eigen::MatrixXd(Eigen::Map<const Rows3>(S.row(row).data(), basis.num_vertices(), 3));
+  };
   ClusterShapes s;
-  const std::string ks = std::to_string(k);
-  read_mesh(bundle / "merge_mean_car_shape" / ("merge_mean_car_model_" + ks + ".obj"), s.mean, s.F);
-  const fs::path file = bundle / "pca_components" / ("new_merge_" + ks + "_components.npy");
-  const NpyArray B = read_npy(file);
-  const auto n = static_cast<std::size_t>(s.mean.rows());
-  if (B.shape.size() != 3 || B.shape[1] != n || B.shape[2] != 3 || B.dtype == NpyArray::DType::Unicode)
-    throw Error("'" + file.string() + "': expected a numeric (components, " + std::to_string(n) +
-                ", 3) array");
-  for (std::size_t m = 0; m < B.shape[0]; ++m) {
-    Eigen::MatrixXd D(s.mean.rows(), 3);
-    for (std::size_t i = 0; i < n; ++i)
-      for (int a = 0; a < 3; ++a) D(i, a) = B.values[(m * n + i) * 3 + a];
-    s.modes.push_back(std::move(D));
-  }
+  s.mean = mesh(k);
+  s.F = basis.faces();
+  for (int m = 0; m < basis.components(k); ++m)
+    s.modes.push_back(mesh(basis.num_clusters() + basis.component_offset(k) + m));
   return s;
 }
 
@@ -212,7 +206,7 @@ ReportSummary write_report(const fs::path& bundle, const fs::path& out, const Re
   std::vector<std::pair<std::string, Image>> pictures;
   for (int k = 0; k < static_cast<int>(clusters.size()); ++k) {
     const ClusterSummary& c = clusters.at(k);
-    const ClusterShapes shapes = read_cluster_shapes(bundle, k);
+    const ClusterShapes shapes = cluster_shapes(basis, k);
     const Eigen::MatrixXd& mean = shapes.mean;
     const std::string ks = std::to_string(k);
     html << "<h2>Cluster " << k << " (" << c.size << " cars)</h2>\n";
