@@ -44,7 +44,7 @@ void run_forward_backward(benchmark::State& state, int res, double sigma) {
     shape::soft_rasterize(V, F, cam, s, sil);
     benchmark::DoNotOptimize(shape::neg_iou_loss(sil.alpha, target, &dA));
     g.setZero();
-    shape::soft_rasterize_backward(V, cam, sil, dA, g);
+    shape::accumulate_soft_rasterize_backward(V, cam, sil, dA, g);
     benchmark::DoNotOptimize(g.data());
   }
   const double pairs = static_cast<double>(sil.pairs.count);

@@ -56,7 +56,7 @@ TEST(MeshRegularizers, GradientsMatchFiniteDifferences) {
   const shape::MeshRegularizers reg(static_cast<int>(V.rows()), F);
   for (int which = 0; which < 2; ++which) {
     auto value = [&](const Eigen::MatrixXd& X, Eigen::MatrixXd* g) {
-      return which == 0 ? reg.laplacian(X, 1.0, g) : reg.flatten(X, 1.0, g);
+      return which == 0 ? reg.accumulate_laplacian(X, 1.0, g) : reg.accumulate_flatten(X, 1.0, g);
     };
     Eigen::MatrixXd g = Eigen::MatrixXd::Zero(V.rows(), 3);
     value(V, &g);
@@ -68,7 +68,7 @@ TEST(MeshRegularizers, GradientsMatchFiniteDifferences) {
   // The fine sphere is smooth, every dihedral near π: a tiny loss per edge (4050 edges).
   shape::make_spherified_cube(15, V, F);
   const shape::MeshRegularizers fine(static_cast<int>(V.rows()), F);
-  EXPECT_LT(fine.flatten(V) / 4050.0, 1e-3);
+  EXPECT_LT(fine.accumulate_flatten(V) / 4050.0, 1e-3);
 }
 
 TEST(VertexParametrization, ChainRuleMatchesFiniteDifferences) {
@@ -205,17 +205,17 @@ TEST(SurfaceAttraction, GradientMatchesFiniteDifferences) {
   const double eps = 0.05;
   shape::SurfaceAttraction term(T, TF, {}, eps);
   Eigen::MatrixXd g = Eigen::MatrixXd::Zero(X.rows(), 3);
-  EXPECT_GT(term.value(X, 2.0, &g), 0.0);
+  EXPECT_GT(term.accumulate(X, 2.0, &g), 0.0);
   const Eigen::MatrixXd fd =
-      shape::test::central_differences(X, [&](const Eigen::MatrixXd& Y) { return 2.0 * term.value(Y); });
+      shape::test::central_differences(X, [&](const Eigen::MatrixXd& Y) { return 2.0 * term.accumulate(Y); });
   EXPECT_LT((g - fd).norm() / fd.norm(), 1e-6);
   // Vertices on the target cost nothing and feel no pull.
   Eigen::MatrixXd g0 = Eigen::MatrixXd::Zero(T.rows(), 3);
-  EXPECT_NEAR(term.value(T, 1.0, &g0), 0.0, 1e-12);
+  EXPECT_NEAR(term.accumulate(T, 1.0, &g0), 0.0, 1e-12);
   EXPECT_LT(g0.norm(), 1e-9);
   EXPECT_THROW(shape::SurfaceAttraction(T, TF, {}, 0.0), shape::Error);
   Eigen::MatrixXd wrong = Eigen::MatrixXd::Zero(2, 3);
-  EXPECT_THROW(term.value(X, 1.0, &wrong), shape::Error);
+  EXPECT_THROW(term.accumulate(X, 1.0, &wrong), shape::Error);
 }
 
 TEST(DeformToTemplate, SurfaceTermFillsAHollowNoSilhouetteSees) {

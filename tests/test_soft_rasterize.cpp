@@ -52,7 +52,7 @@ void check_gradient(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const sh
   std::vector<double> dA;
   loss(fwd.alpha, &dA);
   Eigen::MatrixXd g = Eigen::MatrixXd::Zero(V.rows(), 3);
-  shape::soft_rasterize_backward(V, cam, fwd, dA, g);
+  shape::accumulate_soft_rasterize_backward(V, cam, fwd, dA, g);
 
   const Eigen::MatrixXd fd = shape::test::central_differences(
       V, [&](const Eigen::MatrixXd& X) { return loss(shape::soft_rasterize(X, F, cam, s).alpha, nullptr); });
@@ -130,7 +130,7 @@ TEST(SoftRasterize, SimdPathMatchesScalarReference) {
     std::vector<double> dA;
     shape::neg_iou_loss(ref.alpha, T, &dA);
     Eigen::MatrixXd g_ref = Eigen::MatrixXd::Zero(V.rows(), 3);
-    shape::soft_rasterize_backward(V, cam, ref, dA, g_ref);
+    shape::accumulate_soft_rasterize_backward(V, cam, ref, dA, g_ref);
     ASSERT_GT(ref.pairs.count, 1000u);
     ASSERT_GT(g_ref.norm(), 0.0);
     on_every_path([&](SoftRasterPath path) {
@@ -147,7 +147,7 @@ TEST(SoftRasterize, SimdPathMatchesScalarReference) {
       // A pair right at the cut-off may fall either way by rounding; it carries D ≈ cull_eps.
       EXPECT_NEAR(static_cast<double>(fast.pairs.count), static_cast<double>(ref.pairs.count), 2.0);
       Eigen::MatrixXd g = Eigen::MatrixXd::Zero(V.rows(), 3);
-      shape::soft_rasterize_backward(V, cam, fast, dA, g);
+      shape::accumulate_soft_rasterize_backward(V, cam, fast, dA, g);
       EXPECT_LT((g - g_ref).norm() / g_ref.norm(), 1e-6);
     });
   }
@@ -168,7 +168,7 @@ TEST(SoftRasterize, SaturatedPixelsStayFiniteWithZeroGradient) {
   EXPECT_NEAR(fwd.log_transmittance[centre], 50 * std::log(1e-4), 1e-6);
   std::vector<double> dA(fwd.alpha.size(), 1.0);
   Eigen::MatrixXd g = Eigen::MatrixXd::Zero(3, 3);
-  shape::soft_rasterize_backward(V, cam, fwd, dA, g);
+  shape::accumulate_soft_rasterize_backward(V, cam, fwd, dA, g);
   EXPECT_TRUE(g.allFinite());
   EXPECT_GT(g.norm(), 0.0);  // the rim pixels still pull the edges
 }
@@ -221,7 +221,7 @@ TEST(SoftRasterize, RejectsBadInput) {
   EXPECT_THROW(shape::soft_rasterize(V, F, cam, {64, 64, 1e-4, 0.7}), shape::Error);
   const auto fwd = shape::soft_rasterize(V, F, cam, {});
   Eigen::MatrixXd g = Eigen::MatrixXd::Zero(3, 3);
-  EXPECT_THROW(shape::soft_rasterize_backward(V, cam, fwd, std::vector<double>(5), g), shape::Error);
+  EXPECT_THROW(shape::accumulate_soft_rasterize_backward(V, cam, fwd, std::vector<double>(5), g), shape::Error);
   EXPECT_THROW(shape::neg_iou_loss({0.5}, {1.0, 0.0}), shape::Error);
 }
 

@@ -74,14 +74,14 @@ DeformLoss DeformObjective::evaluate(const Eigen::MatrixXd& V, const std::vector
     soft_rasterize(V, F_, cam, raster_, sil_[c]);
     loss_[c] = neg_iou_loss(sil_[c].alpha, targets_[views[c]], &dA_[c], w);
     grad_[c].setZero(n_, 3);
-    soft_rasterize_backward(V, cam, sil_[c], dA_[c], grad_[c]);
+    accumulate_soft_rasterize_backward(V, cam, sil_[c], dA_[c], grad_[c]);
   }
   DeformLoss L;
   dE_dV = Eigen::MatrixXd::Zero(n_, 3);
   for (size_t c = 0; c < k; ++c) dE_dV += grad_[c], L.iou += loss_[c] * w;
-  L.laplacian = reg_.laplacian(V, w_.laplacian, &dE_dV);
-  L.flatten = reg_.flatten(V, w_.flatten, &dE_dV);
-  if (surface_) L.surface = surface_->value(V, w_.surface, &dE_dV);
+  L.laplacian = reg_.accumulate_laplacian(V, w_.laplacian, &dE_dV);
+  L.flatten = reg_.accumulate_flatten(V, w_.flatten, &dE_dV);
+  if (surface_) L.surface = surface_->accumulate(V, w_.surface, &dE_dV);
   L.total = L.iou + w_.laplacian * L.laplacian + w_.flatten * L.flatten + w_.surface * L.surface;
   return L;
 }

@@ -37,13 +37,13 @@ MeshRegularizers::MeshRegularizers(int n, const Eigen::MatrixXi& F) {
   L_.setFromTriplets(trip.begin(), trip.end());
 }
 
-double MeshRegularizers::laplacian(const Eigen::MatrixXd& V, double weight, Eigen::MatrixXd* grad) const {
+double MeshRegularizers::accumulate_laplacian(const Eigen::MatrixXd& V, double weight, Eigen::MatrixXd* grad) const {
   const Eigen::MatrixXd LV = L_ * V;
   if (grad) *grad += (2.0 * weight) * (L_.transpose() * LV);
   return LV.squaredNorm();
 }
 
-double MeshRegularizers::flatten(const Eigen::MatrixXd& V, double weight, Eigen::MatrixXd* grad) const {
+double MeshRegularizers::accumulate_flatten(const Eigen::MatrixXd& V, double weight, Eigen::MatrixXd* grad) const {
   double loss = 0;
   for (const auto& e : edges_) {
     const Eigen::Vector3d v0 = V.row(e[0]).transpose();

@@ -19,8 +19,10 @@ class MeshRegularizers {
   MeshRegularizers(int n, const Eigen::MatrixXi& F);
 
   // Returns the loss and ADDS weight · d(loss)/dV to grad (n×3) when grad is not null.
-  double laplacian(const Eigen::MatrixXd& V, double weight = 1.0, Eigen::MatrixXd* grad = nullptr) const;
-  double flatten(const Eigen::MatrixXd& V, double weight = 1.0, Eigen::MatrixXd* grad = nullptr) const;
+  double accumulate_laplacian(const Eigen::MatrixXd& V, double weight = 1.0,
+                              Eigen::MatrixXd* grad = nullptr) const;
+  double accumulate_flatten(const Eigen::MatrixXd& V, double weight = 1.0,
+                            Eigen::MatrixXd* grad = nullptr) const;
 
  private:
   Eigen::SparseMatrix<double> L_;       // I − D⁻¹A

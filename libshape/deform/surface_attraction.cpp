@@ -14,7 +14,7 @@ SurfaceAttraction::SurfaceAttraction(const Eigen::MatrixXd& V, const Eigen::Matr
   if (!(epsilon > 0 && std::isfinite(epsilon))) throw Error("surface attraction: epsilon must be positive");
 }
 
-double SurfaceAttraction::value(const Eigen::MatrixXd& X, double weight, Eigen::MatrixXd* grad) {
+double SurfaceAttraction::accumulate(const Eigen::MatrixXd& X, double weight, Eigen::MatrixXd* grad) {
   if (X.cols() != 3) throw Error("surface attraction: vertices must have 3 columns");
   if (grad && (grad->rows() != X.rows() || grad->cols() != 3))
     throw Error("surface attraction: gradient size mismatch");

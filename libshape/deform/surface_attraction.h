@@ -27,7 +27,7 @@ class SurfaceAttraction {
   // Returns E for the vertices X (n×3) and ADDS weight · dE/dX to grad (n×3) when grad is not null.
   // Remembers each vertex's nearest point as the next call's search hint (the answer does not depend on
   // it), so it is not const; runs over the vertices in parallel unless called inside a parallel region.
-  double value(const Eigen::MatrixXd& X, double weight = 1.0, Eigen::MatrixXd* grad = nullptr);
+  double accumulate(const Eigen::MatrixXd& X, double weight = 1.0, Eigen::MatrixXd* grad = nullptr);
 
  private:
   ClosestPointTree tree_;

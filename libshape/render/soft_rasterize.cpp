@@ -200,20 +200,20 @@ void soft_rasterize(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Ca
   }
 }
 
-void soft_rasterize_backward(const Eigen::MatrixXd& V, const Camera& camera, const SoftSilhouette& forward,
+void accumulate_soft_rasterize_backward(const Eigen::MatrixXd& V, const Camera& camera, const SoftSilhouette& forward,
                              const std::vector<double>& dL_dalpha, Eigen::MatrixXd& dL_dV) {
-  if (V.cols() != 3) throw Error("soft_rasterize_backward: V must be n×3");
+  if (V.cols() != 3) throw Error("accumulate_soft_rasterize_backward: V must be n×3");
   if (dL_dalpha.size() != forward.log_transmittance.size())
-    throw Error("soft_rasterize_backward: dL/dA must have one value per pixel");
+    throw Error("accumulate_soft_rasterize_backward: dL/dA must have one value per pixel");
   if (dL_dV.rows() != V.rows() || dL_dV.cols() != 3)
-    throw Error("soft_rasterize_backward: dL/dV must be n×3");
+    throw Error("accumulate_soft_rasterize_backward: dL/dV must be n×3");
   const Projection P = project(V, camera, true);
   const SoftPairs& q = forward.pairs;
   const int W = forward.width, H = forward.height;
   Eigen::MatrixXd g_uv = Eigen::MatrixXd::Zero(V.rows(), 2);
   for (size_t j = 0; j < q.count; ++j) {
     if (q.a[j] >= V.rows() || q.b[j] >= V.rows())
-      throw Error("soft_rasterize_backward: V does not match the forward pass");
+      throw Error("accumulate_soft_rasterize_backward: V does not match the forward pass");
     // dL/dd² = dL/dA · (1 − A) · D·δ/σ; 1 − A from A rather than as exp(log(1 − A)) saves an exp per
     // pixel and differs by less than 1e-16.
     const size_t p = static_cast<size_t>(q.pixel[j]);

@@ -54,7 +54,7 @@ struct SoftSilhouette {
   int width = 0, height = 0;
   std::vector<double> alpha;              // A_i, row-major, row 0 at the top (as rasterize_faces)
   std::vector<double> log_transmittance;  // log(1 − A_i)
-  SoftPairs pairs;                        // for soft_rasterize_backward
+  SoftPairs pairs;                        // for accumulate_soft_rasterize_backward
 };
 
 // Renders the soft silhouette of the triangles F of world-space points V (n×3) seen by `camera`. Faces
@@ -70,8 +70,9 @@ void soft_rasterize(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Ca
 // Backward pass of soft_rasterize: given dL/dA (one value per pixel) and the forward result for the same
 // V, camera and settings, ADDS dL/dV (n×3, through the perspective projection) to `dL_dV`, which must
 // be n×3. Throws shape::Error when the sizes disagree.
-void soft_rasterize_backward(const Eigen::MatrixXd& V, const Camera& camera, const SoftSilhouette& forward,
-                             const std::vector<double>& dL_dalpha, Eigen::MatrixXd& dL_dV);
+void accumulate_soft_rasterize_backward(const Eigen::MatrixXd& V, const Camera& camera,
+                                        const SoftSilhouette& forward, const std::vector<double>& dL_dalpha,
+                                        Eigen::MatrixXd& dL_dV);
 
 // The instruction sets the SIMD path was compiled for that this CPU runs, best first (Highway's names:
 // "AVX3", "AVX2", "SSE4", ...); SoftRasterPath::Simd uses the first unless restricted.
