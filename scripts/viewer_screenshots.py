@@ -35,7 +35,7 @@ def main():
         b.wait_for("typeof SK.landmarkScreen === 'function'")
         # The visible paired landmark with the most votes.
         j = b.evaluate("(function(){var k=SK.index.keypoints, best=null;"
-                       "for (var j=0;j<66;++j){var paired=k.flip_pairs.some(function(p){return p.indexOf(j)>=0;});"
+                       "for (var j=0;j<k.landmark.length;++j){var paired=k.flip_pairs.some(function(p){return p.indexOf(j)>=0;});"
                        "if(paired&&SK.landmarkScreen(j)&&(best===null||k.votes[j]>k.votes[best]))best=j;}return best;})()")
         if j is not None:
             p = b.evaluate("SK.landmarkScreen(%d)" % j)

@@ -196,7 +196,7 @@ class Viewer(unittest.TestCase):
         self.click_tab("landmarks")
         b.wait_for("typeof SK.landmarkScreen === 'function'")
         hit = None
-        for j in range(66):
+        for j in range(len(self.keypoints["landmarks"])):
             p = b.evaluate("SK.landmarkScreen(%d)" % j)
             partner = [q[1 - q.index(j)] for q in self.keypoints["flip_pairs"] if j in q]
             if p and partner:

@@ -290,7 +290,7 @@
     });
   }
 
-  // Landmarks: the 66 on the mean of a cluster or on one member; hover or click for the vote table.
+  // Landmarks: all of them on the mean of a cluster or on one member; hover or click for the vote table.
   function showLandmarks() {
     var k = SK.state.cluster, c = index.clusters[k], kp = index.keypoints;
     panel.appendChild(clusterButtons(function () { SK.state.landmarkShape = 'mean'; setView('landmarks'); }));
