@@ -10,10 +10,12 @@
 
 #include "libshape/core/error.h"
 #include "libshape/io/atomic_write.h"
-#include "libshape/io/npy.h"
 #include "libshape/io/read_mesh.h"
 #include "libshape/pipeline/records.h"
+#include "libshape/report/bundle_problems.h"
 #include "libshape/report/render_mesh.h"
+#include "libshape/report/write_viewer.h"
+#include "libshape/runtime/shape_basis.h"
 
 namespace shape {
 
@@ -92,30 +94,25 @@ Image landmark_picture(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const
   return img;
 }
 
-// A cluster's mean shape and its PCA modes as V×3 displacements per unit coefficient, read from the bundle's
-// files (GSNet's layout, runtime/shape_basis.h); a cluster of one car has no mode.
+// A cluster's mean shape and its PCA modes as V×3 displacements per unit coefficient, from the bundle as the
+// runtime loaded it (runtime/shape_basis.h: GSNet's layout, checked); a cluster of one car has no mode.
 struct ClusterShapes {
   Eigen::MatrixXd mean;
   Eigen::MatrixXi F;
   std::vector<Eigen::MatrixXd> modes;
 };
 
-ClusterShapes read_cluster_shapes(const fs::path& bundle, int k) {
+ClusterShapes cluster_shapes(const ShapeBasis& basis, int k) {
+  using Rows3 = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+  const RowMatrixXd& S = basis.stacked();  // mean_k in row k, component c in row K + c, vertex-major
+  const auto mesh = [&](Eigen::Index row) {
+    return Eigen::MatrixXd(Eigen::Map<const Rows3>(S.row(row).data(), basis.num_vertices(), 3));
+  };
   ClusterShapes s;
-  const std::string ks = std::to_string(k);
-  read_mesh(bundle / "merge_mean_car_shape" / ("merge_mean_car_model_" + ks + ".obj"), s.mean, s.F);
-  const fs::path file = bundle / "pca_components" / ("new_merge_" + ks + "_components.npy");
-  const NpyArray B = read_npy(file);
-  const auto n = static_cast<std::size_t>(s.mean.rows());
-  if (B.shape.size() != 3 || B.shape[1] != n || B.shape[2] != 3 || B.dtype == NpyArray::DType::Unicode)
-    throw Error("'" + file.string() + "': expected a numeric (components, " + std::to_string(n) +
-                ", 3) array");
-  for (std::size_t m = 0; m < B.shape[0]; ++m) {
-    Eigen::MatrixXd D(s.mean.rows(), 3);
-    for (std::size_t i = 0; i < n; ++i)
-      for (int a = 0; a < 3; ++a) D(i, a) = B.values[(m * n + i) * 3 + a];
-    s.modes.push_back(std::move(D));
-  }
+  s.mean = mesh(k);
+  s.F = basis.faces();
+  for (int m = 0; m < basis.components(k); ++m)
+    s.modes.push_back(mesh(basis.num_clusters() + basis.component_offset(k) + m));
   return s;
 }
 
@@ -139,8 +136,11 @@ std::string error_row(const std::string& what, const std::optional<LandmarkError
 
 ReportSummary write_report(const fs::path& bundle, const fs::path& out, const ReportOptions& opt) {
   const Manifest m = read_complete_manifest(bundle);
+  const ShapeBasis basis = ShapeBasis::load(bundle);
   const fs::path img_dir = out / "img";
   ReportSummary summary;
+  summary.problems = bundle_problems(bundle, m, basis);
+  if (opt.viewer) find_three_js(opt.viewer_options.three_dir);  // before any file is written
   const int tw = opt.thumb_width, th = opt.thumb_width * 5 / 8;
   std::vector<CarRecord> cars;  // the cars in the bundle (a failed one, left out, has no mesh)
   for (const auto& c : m.cars)
@@ -171,6 +171,8 @@ ReportSummary write_report(const fs::path& bundle, const fs::path& out, const Re
        << esc(fs::absolute(bundle).lexically_normal().string()) << "</code>, shapekit " << esc(m.version)
        << ", built " << esc(m.created) << ": " << cars.size() << " cars, " << clusters.size()
        << " clusters, template of " << m.templ.vertices << " vertices.</p>\n";
+  if (opt.viewer) html << "<p><a href=\"viewer.html\">Interactive 3D viewer</a> (WebGL; docs/inspect.md)</p>\n";
+  for (const std::string& p : summary.problems) html << "<p class=\"warn problem\">" << esc(p) << "</p>\n";
 
   // Cluster table.
   html << "<h2>Clusters</h2>\n<table><tr><th>cluster</th><th>size</th><th>components</th><th>explained "
@@ -204,7 +206,7 @@ ReportSummary write_report(const fs::path& bundle, const fs::path& out, const Re
   std::vector<std::pair<std::string, Image>> pictures;
   for (int k = 0; k < static_cast<int>(clusters.size()); ++k) {
     const ClusterSummary& c = clusters.at(k);
-    const ClusterShapes shapes = read_cluster_shapes(bundle, k);
+    const ClusterShapes shapes = cluster_shapes(basis, k);
     const Eigen::MatrixXd& mean = shapes.mean;
     const std::string ks = std::to_string(k);
     html << "<h2>Cluster " << k << " (" << c.size << " cars)</h2>\n";
@@ -220,13 +222,16 @@ ReportSummary write_report(const fs::path& bundle, const fs::path& out, const Re
     for (int mode = 0; mode < modes; ++mode) {
       const double sigma = std::sqrt(std::max(0.0, c.variance.at(mode)));
       html << "<div>";
+      // One framing per mode, around all three shapes of the sweep, so that the change in size shows and
+      // no shape is cut off at the border.
+      Eigen::MatrixXd sweep(3 * mean.rows(), 3);
+      sweep << mean - 2 * sigma * shapes.modes[mode], mean, mean + 2 * sigma * shapes.modes[mode];
+      const ReportView view = report_view(sweep, 5, 90, tw, th);
       for (int sgn : {-2, 0, 2}) {
         const Eigen::MatrixXd Vm = mean + sgn * sigma * shapes.modes[mode];
         const std::string file =
             "cluster" + ks + "_mode" + std::to_string(mode) + "_" + std::to_string(sgn + 2) + ".png";
-        // One framing per mode (the mean's) so that the sweep's change in size shows.
-        pictures.emplace_back(file,
-                              render_shaded(Vm, shapes.F, report_view(mean, 5, 90, tw, th), tw, th, kMean));
+        pictures.emplace_back(file, render_shaded(Vm, shapes.F, view, tw, th, kMean));
         const std::string label = sgn == 0 ? "mean" : (sgn < 0 ? "&minus;2&sigma;" : "+2&sigma;");
         html << figure(img_tag(file, "cluster " + ks + " mode " + std::to_string(mode), tw, th),
                        "mode " + std::to_string(mode + 1) + ": " + label);
@@ -252,6 +257,10 @@ ReportSummary write_report(const fs::path& bundle, const fs::path& out, const Re
       const CarRecord& car = *it->second;
       Eigen::MatrixXd V;
       Eigen::MatrixXi F;
+      if (!fs::is_regular_file(bundle / car.mesh)) {
+        html << figure("", esc(name) + ": converted mesh missing");
+        continue;
+      }
       read_mesh(bundle / car.mesh, V, F);
       const std::string file = "car_" + name + "_shaded.png";
       pictures.emplace_back(file, render_shaded(V, F, report_view(V, 20, 140, tw, th), tw, th, kBody));
@@ -325,6 +334,10 @@ ReportSummary write_report(const fs::path& bundle, const fs::path& out, const Re
   for (const auto& car : cars) {
     const std::string& name = car.name;
     const fs::path cad = car.cad;
+    if (!fs::is_regular_file(bundle / car.mesh)) {
+      html << "<p>" << esc(name) << ": converted mesh missing, no silhouettes.</p>\n";
+      continue;
+    }
     if (!fs::is_regular_file(cad)) {
       ++summary.cars_without_cad;
       html << "<p>" << esc(name) << ": CAD file <code>" << esc(cad.string())
@@ -340,11 +353,13 @@ ReportSummary write_report(const fs::path& bundle, const fs::path& out, const Re
     pictures.emplace_back(cad_file,
                           render_shaded(cV, cF, report_view(cV, 20, 140, S * 8 / 5, S), S * 8 / 5, S, kCad));
     html << figure(img_tag(cad_file, name + " CAD", S * 8 / 5, S), "CAD model");
+    Eigen::MatrixXd both(cV.rows() + V.rows(), 3);  // framed around both, so neither is cut off
+    both << cV, V;
     for (int v = 0; v < 3; ++v) {
       double iou = 0;
       const std::string file = "car_" + name + "_sil" + std::to_string(v) + ".png";
       pictures.emplace_back(file, render_silhouette_overlay(
-                                      cV, cF, V, F, report_view(cV, views[v][0], views[v][1], S, S), S, iou));
+                                      cV, cF, V, F, report_view(both, views[v][0], views[v][1], S, S), S, iou));
       char cap[96];
       std::snprintf(cap, sizeof cap, "%s: IoU %.3f", view_names[v], iou);
       html << figure(img_tag(file, name + " " + view_names[v], S, S), cap);
@@ -355,6 +370,10 @@ ReportSummary write_report(const fs::path& bundle, const fs::path& out, const Re
           "bundle.</p>\n</body></html>\n";
 
   for (const auto& [file, img] : pictures) write_png(img_dir / file, img);
+  if (opt.viewer) {
+    const ViewerSummary v = write_viewer(bundle, m, basis, summary.problems, out, opt.viewer_options);
+    summary.car_files = v.car_files;
+  }
   write_text_atomically(out / "index.html", html.str());
   summary.images = static_cast<int>(pictures.size());
   summary.cars = static_cast<int>(cars.size());
