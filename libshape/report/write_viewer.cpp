@@ -20,8 +20,9 @@
 #include "libshape/io/read_mesh.h"
 #include "libshape/landmarks/kpts_mapping.h"
 #include "libshape/mesh/outer_surface.h"
-#include "libshape/pca/pca.h"
+#include "libshape/pca/top_components.h"
 #include "libshape/report/viewer_assets.h"
+#include "libshape/report/viewer_index.h"
 #include "libshape/template/load_template.h"
 
 namespace shape {
@@ -94,27 +95,26 @@ std::string read_bytes(const fs::path& path) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-nlohmann::json finite_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
-
 template <typename T, typename F>
-nlohmann::json field_or_null(const std::optional<T>& record, F field) {
-  return record ? finite_or_null(static_cast<double>(field(*record))) : nlohmann::json();
+double field_or_nan(const std::optional<T>& record, F field) {
+  return record ? static_cast<double>(field(*record)) : std::numeric_limits<double>::quiet_NaN();
 }
 
 // One car's data file: its mesh, what is wrong with its faces, and (with its CAD) the distance of each
 // vertex to the CAD's outer surface as the evaluation defines it, and the CAD itself. `counts` receives
-// the number of flipped faces and of self-intersecting pairs (null where the mesh is not a manifold).
+// the number of flipped faces and of self-intersecting pairs (absent where the mesh is not a manifold).
 nlohmann::json car_data(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Eigen::MatrixXd& templV,
-                        const fs::path& cad, const EvalOptions& eval, std::array<nlohmann::json, 2>& counts) {
+                        const fs::path& cad, const EvalOptions& eval,
+                        std::array<std::optional<long long>, 2>& counts) {
   nlohmann::json d;
   d["V"] = f32(V);
   const std::vector<int> flipped = flipped_faces(templV, V, F);
   d["flipped"] = u32(flipped);
-  counts = {flipped.size(), nullptr};
+  counts = {static_cast<long long>(flipped.size()), std::nullopt};
   try {
     std::vector<int> faces;
     const auto pairs = self_intersecting_pairs(V, F);
-    counts[1] = pairs.size();
+    counts[1] = static_cast<long long>(pairs.size());
     for (const auto& p : pairs) faces.insert(faces.end(), p.begin(), p.end());
     std::sort(faces.begin(), faces.end());
     faces.erase(std::unique(faces.begin(), faces.end()), faces.end());
@@ -179,7 +179,7 @@ ViewerSummary write_viewer(const fs::path& bundle, const Manifest& m, const Shap
   const RowMatrixXd& S = basis.stacked();
 
   // Clusters: the mean and basis files, the figures in the index.
-  nlohmann::json clusters = nlohmann::json::array();
+  ViewerIndex index;
   std::map<std::string, int> car_index;
   const std::vector<CarRecord>& cars = m.cars;
   for (std::size_t i = 0; i < cars.size(); ++i) car_index[cars[i].name] = static_cast<int>(i);
@@ -191,11 +191,14 @@ ViewerSummary write_viewer(const fs::path& bundle, const Manifest& m, const Shap
     Eigen::MatrixXd B = S.middleRows(K + basis.component_offset(k), nk);
     write_data(data / ("cluster_" + std::to_string(k) + ".js"), "cluster/" + std::to_string(k),
                {{"mean", f32(mean)}, {"basis", f32(B)}, {"components", nk}});
-    nlohmann::json sigma = nlohmann::json::array(), members = nlohmann::json::array();
-    for (int i = 0; i < nk; ++i) sigma.push_back(std::sqrt(std::max(0.0, c.variance.at(i))));
-    for (const std::string& name : c.members) members.push_back(car_index.at(name));
-    clusters.push_back({{"index", k}, {"components", nk}, {"sigma", sigma}, {"members", members},
-                        {"variance_ratio", c.variance_ratio}, {"loo_mm", finite_or_null(c.loo_mm)}});
+    ViewerCluster vc;
+    vc.index = k;
+    vc.components = nk;
+    for (int i = 0; i < nk; ++i) vc.sigma.push_back(std::sqrt(std::max(0.0, c.variance.at(i))));
+    for (const std::string& name : c.members) vc.members.push_back(car_index.at(name));
+    vc.variance_ratio = c.variance_ratio;
+    vc.loo_mm = c.loo_mm;
+    index.clusters.push_back(vc);
   }
 
   // Cars: figures, data files, and the overview's coordinates (PCA of all converted meshes).
@@ -211,25 +214,23 @@ ViewerSummary write_viewer(const fs::path& bundle, const Manifest& m, const Shap
     throw Error("viewer: outer_views and outer_resolution must be 0 (the evaluation's) or positive");
   if (options.outer_views) eval.visibility_views = options.outer_views;
   if (options.outer_resolution) eval.visibility_resolution = options.outer_resolution;
-  nlohmann::json names = nlohmann::json::array(), cluster = nlohmann::json::array(), iou = nlohmann::json::array(),
-                 chamfer = nlohmann::json::array(), loo = nlohmann::json::array(), has_file = nlohmann::json::array(),
-                 flipped = nlohmann::json::array(), self_int = nlohmann::json::array();
+  ViewerCars& vcars = index.cars;
   Eigen::MatrixXd X(static_cast<Eigen::Index>(cars.size()), 3 * n);  // rows: the cars with a mesh
   std::vector<int> with_mesh;
   for (std::size_t i = 0; i < cars.size(); ++i) {
     const CarRecord& car = cars[i];
-    names.push_back(car.name);
-    cluster.push_back(car.cluster ? nlohmann::json(*car.cluster) : nlohmann::json());
-    iou.push_back(field_or_null(car.evaluation, [](const ShapeEval& e) { return e.iou; }));
-    chamfer.push_back(field_or_null(car.evaluation, [](const ShapeEval& e) { return 1000 * e.chamfer; }));
-    loo.push_back(field_or_null(car.loo, [](const CarLoo& l) { return l.divide_conquer_mm; }));
+    vcars.name.push_back(car.name);
+    vcars.cluster.push_back(car.cluster);
+    vcars.iou.push_back(field_or_nan(car.evaluation, [](const ShapeEval& e) { return e.iou; }));
+    vcars.chamfer_mm.push_back(field_or_nan(car.evaluation, [](const ShapeEval& e) { return 1000 * e.chamfer; }));
+    vcars.loo_mm.push_back(field_or_nan(car.loo, [](const CarLoo& l) { return l.divide_conquer_mm; }));
     const std::string& mesh = car.mesh;
     const bool present =
         car.status == CarStatus::Converted && !mesh.empty() && fs::is_regular_file(bundle / mesh);
-    has_file.push_back(present);
+    vcars.file.push_back(present);
     if (!present) {
-      flipped.push_back(nullptr);
-      self_int.push_back(nullptr);
+      vcars.flipped_faces.emplace_back();
+      vcars.self_intersections.emplace_back();
       continue;
     }
     Eigen::MatrixXd V;
@@ -239,74 +240,59 @@ ViewerSummary write_viewer(const fs::path& bundle, const Manifest& m, const Shap
       throw Error("'" + (bundle / mesh).string() + "': " + std::to_string(V.rows()) +
                   " vertices, the bundle's template " + std::to_string(n));
     const fs::path cad = car.cad;
-    std::array<nlohmann::json, 2> counts;
+    std::array<std::optional<long long>, 2> counts;
     write_data(data / ("car_" + std::to_string(i) + ".js"), "car/" + std::to_string(i),
                car_data(V, F, templV, cad, eval, counts));
-    flipped.push_back(counts[0]);
-    self_int.push_back(counts[1]);
+    vcars.flipped_faces.push_back(counts[0]);
+    vcars.self_intersections.push_back(counts[1]);
     X.row(static_cast<Eigen::Index>(with_mesh.size())) =
         Eigen::Map<const Eigen::RowVectorXd>(Eigen::MatrixXd(V.transpose()).data(), 3 * n);
     ++summary.car_files;
     summary.cars_with_cad += fs::is_regular_file(cad);
     with_mesh.push_back(static_cast<int>(i));
   }
-  nlohmann::json xy = nlohmann::json::array(), overview_ratio = nlohmann::json::array();
   X.conservativeResize(static_cast<Eigen::Index>(with_mesh.size()), 3 * n);
   Eigen::MatrixXd coords;
   if (!with_mesh.empty()) {
-    PcaOptions po;
-    po.max_components = 2;
-    po.explained_variance = 1.0;
-    const PcaModel pca = fit_pca(X, po);
+    const PcaModel pca = fit_pca_top(X, 2);
     coords = Eigen::MatrixXd::Zero(X.rows(), 2);
     if (pca.size() > 0) coords.leftCols(pca.size()) = pca.project(X);
-    for (int c = 0; c < pca.size(); ++c) overview_ratio.push_back(pca.variance_ratio(c));
+    for (int c = 0; c < pca.size(); ++c) index.overview.variance_ratio.push_back(pca.variance_ratio(c));
   }
   std::vector<std::array<double, 2>> point(cars.size(), {std::nan(""), std::nan("")});
   for (std::size_t r = 0; r < with_mesh.size(); ++r)
     point[with_mesh[r]] = {coords(static_cast<Eigen::Index>(r), 0), coords(static_cast<Eigen::Index>(r), 1)};
-  for (const auto& p : point) {
-    xy.push_back(finite_or_null(p[0]));
-    xy.push_back(finite_or_null(p[1]));
-  }
+  for (const auto& p : point) vcars.xy.insert(vcars.xy.end(), p.begin(), p.end());
 
   // Keypoints: names, pairs, confidence (keypoints.json through the basis), the vote table.
   const auto table = read_kpts_mapping(bundle / "kpts_mapping" / "kpts_mapping.npy");
-  nlohmann::json top = nlohmann::json::array(), votes = nlohmann::json::array(), margin = nlohmann::json::array(),
-                 labelled = nlohmann::json::array();
+  ViewerKeypoints& kp = index.keypoints;
   for (const auto& cands : table) {
-    nlohmann::json t = nlohmann::json::array();
+    std::vector<std::array<long long, 2>> t;
     for (const auto& c : cands) t.push_back({c.vertex, c.votes});
-    top.push_back(t);
+    kp.top.push_back(t);
   }
   for (const LandmarkKeypoint& k : m.landmarks->keypoints) {
-    votes.push_back(k.votes);
-    margin.push_back(k.margin);
-    labelled.push_back(k.cars_labelled);
+    kp.votes.push_back(k.votes);
+    kp.margin.push_back(k.margin);
+    kp.cars_labelled.push_back(k.cars_labelled);
   }
   const Eigen::VectorXd& conf = basis.landmark_confidence();
-  nlohmann::json confidence = nlohmann::json::array();
-  for (Eigen::Index j = 0; j < conf.size(); ++j) confidence.push_back(conf(j));
-  nlohmann::json landmarks = nlohmann::json::array();
-  for (Eigen::Index j = 0; j < basis.landmark_ids().size(); ++j) landmarks.push_back(basis.landmark_ids()(j));
+  kp.confidence.assign(conf.data(), conf.data() + conf.size());
+  const Eigen::VectorXi& ids = basis.landmark_ids();
+  kp.landmark.assign(ids.data(), ids.data() + ids.size());
+  kp.names = basis.keypoint_names();
+  kp.flip_pairs = basis.flip_pairs();
 
-  nlohmann::json index = {
-      {"format", "shapekit-viewer 1"},
-      {"bundle", fs::absolute(bundle).lexically_normal().string()},
-      {"version", m.version},
-      {"created", m.created},
-      {"frame", "CAD frame: x width, y height (pointing down), z length; metres. Shown upright: rotated by pi about z"},
-      {"vertices", n},
-      {"faces", u32(F)},
-      {"clusters", clusters},
-      {"cars", {{"name", names}, {"cluster", cluster}, {"iou", iou}, {"chamfer_mm", chamfer}, {"loo_mm", loo},
-                {"flipped_faces", flipped}, {"self_intersections", self_int}, {"file", has_file}, {"xy", xy}}},
-      {"overview", {{"method", "PCA of all converted meshes (vertex coordinates, metres): first two coordinates"},
-                    {"variance_ratio", overview_ratio}}},
-      {"keypoints", {{"names", basis.keypoint_names()}, {"landmark", landmarks}, {"top", top}, {"votes", votes},
-                     {"margin", margin}, {"cars_labelled", labelled}, {"confidence", confidence},
-                     {"flip_pairs", basis.flip_pairs()}}},
-      {"problems", problems}};
+  index.bundle = fs::absolute(bundle).lexically_normal().string();
+  index.version = m.version;
+  index.created = m.created;
+  index.frame = "CAD frame: x width, y height (pointing down), z length; metres. Shown upright: rotated by pi about z";
+  index.vertices = n;
+  index.faces = u32(F);
+  index.overview.method =
+      "PCA of all converted meshes (vertex coordinates, metres): first two coordinates";
+  index.problems = problems;
   write_data(data / "index.js", "index", index);
   return summary;
 }
