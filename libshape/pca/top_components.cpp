@@ -71,17 +71,19 @@ PcaModel fit_pca_top(const Eigen::MatrixXd& X, int r, const TopPcaOptions& optio
       converged = (Z.col(i) - lambda[i] * Q.col(i)).norm() <= options.tolerance * lambda[0];
     if (converged) {
       if (iterations) *iterations = it;
-      // fit_pca's rule (select_components): at most n − 1 components, none of negligible variance.
-      const double negligible = 1e-12 * lambda[0];
-      Eigen::Index k = 0;
-      while (k < std::min<Eigen::Index>(r, n - 1) && lambda[k] > negligible) ++k;
+      // fit_pca's rule: the Ritz values, and the variance outside the block as one more direction (never
+      // reached, as r ≤ block), so that the variances sum to the total.
+      const Eigen::VectorXd ritz = lambda / static_cast<double>(n - 1);
+      Eigen::VectorXd all(b + 1);
+      all << ritz, std::max(0.0, m.total_variance - ritz.sum());
+      const Eigen::Index k = select_components(all, n, dense);
       m.components = Q.leftCols(k).transpose();
       for (Eigen::Index i = 0; i < k; ++i) {
         Eigen::Index arg;
         m.components.row(i).cwiseAbs().maxCoeff(&arg);
         if (m.components(i, arg) < 0) m.components.row(i) *= -1;
       }
-      m.variance = lambda.head(k) / static_cast<double>(n - 1);
+      m.variance = ritz.head(k);
       m.variance_ratio = m.variance / m.total_variance;
       return m;
     }
