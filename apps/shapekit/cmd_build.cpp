@@ -15,7 +15,7 @@ struct Options {
   shape::BuildOptions build;
   std::string schedule = "default", eval = "default", shard, normalization = "center";
   int views = 0;
-  bool quiet = false, log_json = false;
+  bool quiet = false, log_json = false, no_symmetry = false;
 };
 
 // "i/n" → (i, n).
@@ -50,6 +50,8 @@ shapekit::Command cmd(
                      "conversion schedule: quick, default, reference or RES:SIGMA:ITERS,...")
           ->capture_default_str();
       app.add_option("--views", o->views, "conversion training views (0: the schedule's)");
+      app.add_flag("--no-symmetry", o->no_symmetry,
+                   "conversion: let the template's mirror pairs move independently (default: symmetric)");
       app.add_option("--eval", o->eval, "evaluation preset: quick or default")->capture_default_str();
       app.add_option("--clusters", b.cluster.k, "number of shape clusters")->capture_default_str();
       app.add_option("--restarts", b.cluster.kmeans.restarts, "k-means restarts")->capture_default_str();
@@ -75,6 +77,7 @@ shapekit::Command cmd(
         shape::BuildOptions b = o->build;
         b.deform = shape::deform_preset(o->schedule);
         if (o->views > 0) b.deform.views = o->views;
+        b.deform.symmetry = !o->no_symmetry;
         b.eval = shape::eval_preset(o->eval);
         b.cluster.normalization = shape::parse_shape_normalization(o->normalization);
         if (!o->shard.empty()) parse_shard(o->shard, b);

@@ -38,7 +38,7 @@ struct Options {
   int views = 0, res = 0, iters = 0, threads = 2, views_per_iteration = -1;
   double surface_weight = -1, repeat_below_iou = -1;
   unsigned seed = 0;
-  bool reference = false;
+  bool reference = false, no_symmetry = false;
   shape::PrepareOptions prepare;
 };
 
@@ -51,6 +51,7 @@ shape::DeformOptions make_options(const Options& o) {
   d.seed = o.seed;
   if (o.surface_weight >= 0) d.surface_weight = o.surface_weight;
   if (o.repeat_below_iou >= 0) d.repeat_below_iou = o.repeat_below_iou;
+  d.symmetry = !o.no_symmetry;
   std::string cameras = o.cameras;
   if (cameras.empty() && o.reference) {
     // SoftRas's own cameras where the shared data has them; otherwise the Fibonacci stand-in.
@@ -135,6 +136,7 @@ nlohmann::json convert_one(const fs::path& file, const Setup& t, const shape::De
   j["cpu_seconds"] = r.cpu_seconds;
   const shape::MeshInfo info = shape::mesh_info(r.V, r.F);
   j["quality"] = {{"train_iou", r.train_iou},
+                  {"cad_mirror_iou", r.cad_mirror_iou},
                   {"closed", info.closed},
                   {"genus", info.genus ? nlohmann::json(*info.genus) : nlohmann::json(nullptr)},
                   {"flipped_faces", shape::count_flipped_faces(t.V, r.V, r.F)},
@@ -181,6 +183,9 @@ shapekit::Command cmd(
           ->check(CLI::IsMember({"ellipsoid", "template", "shrink-wrap"}));
       app.add_flag("--reference", o->reference,
                    "SoftRas demo_deform's configuration (120 views, 64², σ 1e-4, 2000 steps)");
+      app.add_flag("--no-symmetry", o->no_symmetry,
+                   "let the template's mirror pairs move independently (default: the result is exactly "
+                   "mirror-symmetric about the width axis and half the views are rendered)");
       shapekit::add_prepare_options(app, o->prepare);
       return [o] {
         shape::check_frame_options(o->prepare.frame, "shapekit deform");

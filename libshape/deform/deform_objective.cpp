@@ -19,6 +19,15 @@ std::vector<double> hard_silhouette(const Eigen::MatrixXd& V, const Eigen::Matri
   return m;
 }
 
+std::vector<double> flip_left_right(const std::vector<double>& image, int res) {
+  if (res < 1 || image.size() != static_cast<size_t>(res) * res)
+    throw Error("flip_left_right: the image is not " + std::to_string(res) + "² pixels");
+  std::vector<double> out(image.size());
+  for (size_t r = 0; r < static_cast<size_t>(res); ++r)
+    for (size_t c = 0; c < static_cast<size_t>(res); ++c) out[r * res + c] = image[r * res + (res - 1 - c)];
+  return out;
+}
+
 namespace {
 
 const DeformObjectiveWeights& checked(const DeformObjectiveWeights& w) {
@@ -53,7 +62,28 @@ void DeformObjective::set_stage(int resolution, double sigma, double cull_eps) {
 #pragma omp parallel for schedule(dynamic) if (!nested)
   for (int v = 0; v < static_cast<int>(cameras_.size()); ++v)
     targets_[v] = hard_silhouette(cadV_, cadF_, cameras_[v], resolution);
+  mirror_targets_.assign(cameras_.size(), {});
+  for (size_t v = 0; v < partner_.size(); ++v)
+    if (partner_[v] >= 0 && partner_[v] != static_cast<int>(v))
+      mirror_targets_[v] = flip_left_right(targets_[partner_[v]], resolution);
   raster_ = SoftRasterSettings{resolution, resolution, sigma, cull_eps};
+}
+
+void DeformObjective::set_mirror_partners(std::vector<int> partner) {
+  const int n = static_cast<int>(cameras_.size());
+  if (!partner.empty() && static_cast<int>(partner.size()) != n)
+    throw Error("deform objective: " + std::to_string(partner.size()) + " mirror partners for " +
+                std::to_string(n) + " cameras");
+  for (int v = 0; v < static_cast<int>(partner.size()); ++v)
+    if (partner[v] >= n || (partner[v] >= 0 && partner[partner[v]] != v))
+      throw Error("deform objective: mirror partner of view " + std::to_string(v) +
+                  " is out of range or not mutual");
+  partner_ = std::move(partner);
+  targets_.clear();
+}
+
+int DeformObjective::stands_for(int v) const {
+  return v < static_cast<int>(partner_.size()) && partner_[v] >= 0 && partner_[v] != v ? 2 : 1;
 }
 
 DeformLoss DeformObjective::evaluate(const Eigen::MatrixXd& V, const std::vector<int>& views,
@@ -65,14 +95,20 @@ DeformLoss DeformObjective::evaluate(const Eigen::MatrixXd& V, const std::vector
     if (v < 0 || v >= static_cast<int>(cameras_.size()))
       throw Error("deform objective: view index out of range");
   const size_t k = views.size();
-  if (sil_.size() < k) sil_.resize(k), dA_.resize(k), grad_.resize(k), loss_.resize(k);
-  const double w = 1.0 / static_cast<double>(k);
+  if (sil_.size() < k) sil_.resize(k), dA_.resize(k), dA_mirror_.resize(k), grad_.resize(k), loss_.resize(k);
+  int stood_for = 0;
+  for (int v : views) stood_for += stands_for(v);
+  const double w = 1.0 / static_cast<double>(stood_for);
   const bool nested = omp_in_parallel() != 0;
 #pragma omp parallel for schedule(dynamic) if (!nested)
   for (int c = 0; c < static_cast<int>(k); ++c) {
     const Camera& cam = cameras_[views[c]];
     soft_rasterize(V, F_, cam, raster_, sil_[c]);
     loss_[c] = neg_iou_loss(sil_[c].alpha, targets_[views[c]], &dA_[c], w);
+    if (stands_for(views[c]) == 2) {
+      loss_[c] += neg_iou_loss(sil_[c].alpha, mirror_targets_[views[c]], &dA_mirror_[c], w);
+      for (size_t i = 0; i < dA_[c].size(); ++i) dA_[c][i] += dA_mirror_[c][i];
+    }
     grad_[c].setZero(n_, 3);
     soft_rasterize_backward(V, cam, sil_[c], dA_[c], grad_[c]);
   }

@@ -55,6 +55,22 @@ class DeformObjective {
   // The current stage's target silhouette of view v (resolution², row-major, 1 inside).
   const std::vector<double>& target(int v) const { return targets_.at(v); }
 
+  // Mirror pairing of the cameras (render/mirror_cameras.h, mirror_camera_partners: one entry per camera,
+  // its partner, itself, or −1), for a mesh kept symmetric about x = 0 (deform/vertex_parametrization.h).
+  // A view v with a partner p ≠ v then stands for both when evaluated: its soft silhouette is scored
+  // against its own target and against p's target flipped left-right, which is what p's term would be
+  // (p's render of a symmetric mesh is v's flipped; exactly so when the faces mirror onto faces). The IoU
+  // term is the mean over the views stood for, so evaluating one view of each pair gives the full set's
+  // loss with half the renders, and its gradient symmetrized equals the full set's (tests/test_deform.cpp).
+  // Callers pass one view of a pair, not both. Empty (the default): every view stands for itself. Takes
+  // effect at the next set_stage(). Throws shape::Error when the size differs from the cameras' or an entry
+  // is out of range or not mutual.
+  void set_mirror_partners(std::vector<int> partner);
+  // Views stood for by evaluating v: 2 for a view with a partner other than itself, else 1.
+  int stands_for(int v) const;
+  // The current stage's flipped target of v's partner (empty when v has none or is its own).
+  const std::vector<double>& mirror_target(int v) const { return mirror_targets_.at(v); }
+
  private:
   Eigen::MatrixXd cadV_;  // a copy: the targets are re-rendered at each stage
   Eigen::MatrixXi cadF_;
@@ -66,9 +82,11 @@ class DeformObjective {
   std::optional<SurfaceAttraction> surface_;
   SoftRasterSettings raster_;
   std::vector<std::vector<double>> targets_;
+  std::vector<int> partner_;                        // empty: no pairing
+  std::vector<std::vector<double>> mirror_targets_;  // per view: its partner's target flipped, or empty
   // Per-slot buffers of the views in one call, reused across calls.
   std::vector<SoftSilhouette> sil_;
-  std::vector<std::vector<double>> dA_;
+  std::vector<std::vector<double>> dA_, dA_mirror_;
   std::vector<Eigen::MatrixXd> grad_;
   std::vector<double> loss_;
 };
@@ -76,5 +94,9 @@ class DeformObjective {
 // The CAD's hard silhouette (1 inside, 0 outside) of (V, F) from `camera` at res² pixels, row-major.
 std::vector<double> hard_silhouette(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Camera& camera,
                                     int res);
+
+// A res² row-major image flipped left-right (column j ↔ res − 1 − j): what mirror_camera sees of a mirrored
+// scene. Throws shape::Error when the size is not res².
+std::vector<double> flip_left_right(const std::vector<double>& image, int res);
 
 }  // namespace shape

@@ -37,7 +37,8 @@ nlohmann::json deform_options_to_json(const DeformOptions& o) {
             {"relax", o.shrink_wrap.relax}}},
           {"init_fill", o.init_fill},
           {"cull_eps", o.cull_eps},
-          {"seed", o.seed}};
+          {"seed", o.seed},
+          {"symmetry", o.symmetry}};
 }
 
 }  // namespace shape

@@ -20,7 +20,9 @@
 #include "libshape/mesh/mesh_info.h"
 #include "libshape/mesh/outer_surface.h"
 #include "libshape/render/camera.h"
+#include "libshape/render/mirror_cameras.h"
 #include "libshape/render/neg_iou_loss.h"
+#include "libshape/template/mirror_map.h"
 
 namespace shape {
 namespace {
@@ -161,33 +163,68 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
     shrink_wrap(V0, templF, outer, o.shrink_wrap, wrapped);
     V0 = wrapped;
   }
-  VertexParametrization par(V0);
+  Eigen::VectorXi mirror;
+  if (o.symmetry) {
+    const MirrorMap m = mirror_map(templV, templF);
+    if (!m.symmetric())
+      throw Error("deform: symmetric conversion needs a mirror-symmetric template, and this one is not (" +
+                  m.reason + "); turn symmetry off (shapekit --no-symmetry)");
+    mirror = m.vertex;
+  }
+  VertexParametrization par(V0, mirror);
+  std::vector<Camera> cameras;
+  if (!o.camera_angles.empty())
+    cameras = cameras_from_angles(o.camera_angles, o.viewing_angle_deg);
+  else if (o.symmetry)
+    cameras = mirror_paired_sphere_cameras(o.views, o.camera_distance, o.viewing_angle_deg, o.view_phase);
+  else
+    cameras = sphere_cameras(o.views, o.camera_distance, o.viewing_angle_deg, o.view_phase);
+  // The views rendered: all, or one of each mirror pair (the smaller index) and every unpaired view.
+  std::vector<int> rendered;
+  std::vector<int> partner;
+  if (o.symmetry) partner = mirror_camera_partners(cameras);
+  for (int v = 0; v < static_cast<int>(cameras.size()); ++v)
+    if (partner.empty() || partner[v] < 0 || partner[v] >= v) rendered.push_back(v);
+  const int per_step =
+      o.views_per_iteration == 0
+          ? 0
+          : std::max(1, static_cast<int>(std::lround(static_cast<double>(o.views_per_iteration) *
+                                                     rendered.size() / cameras.size())));
   DeformObjective objective(
-      cadN, cadF, templF, static_cast<int>(n),
-      o.camera_angles.empty() ? sphere_cameras(o.views, o.camera_distance, o.viewing_angle_deg, o.view_phase)
-                              : cameras_from_angles(o.camera_angles, o.viewing_angle_deg),
+      cadN, cadF, templF, static_cast<int>(n), std::move(cameras),
       DeformObjectiveWeights{o.laplacian_weight, o.flatten_weight, o.surface_weight, o.surface_epsilon},
       surface_faces);
-  ViewSampler sampler(static_cast<int>(objective.cameras().size()), o.views_per_iteration, o.seed);
+  objective.set_mirror_partners(partner);
+  ViewSampler sampler(static_cast<int>(rendered.size()), per_step, o.seed);
+  const auto next_views = [&] {
+    std::vector<int> views = sampler.next();
+    for (int& v : views) v = rendered[v];
+    return views;
+  };
 
-  Eigen::MatrixXd displace = Eigen::MatrixXd::Zero(n, 3), centre = Eigen::MatrixXd::Zero(1, 3);
+  Eigen::MatrixXd displace = Eigen::MatrixXd::Zero(par.unknowns(), 3), centre = Eigen::MatrixXd::Zero(1, 3);
   Adam adam_d(o.beta1, o.beta2), adam_c(o.beta1, o.beta2);
   Eigen::MatrixXd V, gradV, g_disp, g_c;
   DeformLoss loss;
-  const auto stage_iou = [&](int res) {  // V's hard silhouettes against the stage's targets
+  // V's hard silhouettes against the stage's targets, a rendered view of a pair scored against both.
+  const auto stage_iou = [&](int res) {
     const std::vector<Camera>& cams = objective.cameras();
-    std::vector<double> iou(cams.size());
+    std::vector<double> iou(rendered.size());
 #pragma omp parallel for schedule(dynamic) if (omp_in_parallel() == 0)
-    for (int v = 0; v < static_cast<int>(cams.size()); ++v)
-      iou[v] = 1.0 - neg_iou_loss(hard_silhouette(V, templF, cams[v], res), objective.target(v));
-    return std::accumulate(iou.begin(), iou.end(), 0.0) / static_cast<double>(iou.size());
+    for (int c = 0; c < static_cast<int>(rendered.size()); ++c) {
+      const int v = rendered[c];
+      const std::vector<double> mask = hard_silhouette(V, templF, cams[v], res);
+      iou[c] = 1.0 - neg_iou_loss(mask, objective.target(v));
+      if (objective.stands_for(v) == 2) iou[c] += 1.0 - neg_iou_loss(mask, objective.mirror_target(v));
+    }
+    return std::accumulate(iou.begin(), iou.end(), 0.0) / static_cast<double>(cams.size());
   };
   for (const DeformStage& stage : o.stages) {
     objective.set_stage(stage.resolution, stage.sigma, o.cull_eps);
     for (int round = 0;; ++round) {
       for (int it = 0; it < stage.iterations; ++it) {
         par.forward(displace, centre, V);
-        loss = objective.evaluate(V, sampler.next(), gradV);
+        loss = objective.evaluate(V, next_views(), gradV);
         if (!std::isfinite(loss.total) || !gradV.allFinite())
           throw Error("deform: optimization diverged (loss " + std::to_string(loss.total) + ") at step " +
                       std::to_string(r.iterations));
@@ -220,9 +257,14 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
   const bool nested = omp_in_parallel() != 0;
 #pragma omp parallel for schedule(dynamic) if (!nested)
   for (int v = 0; v < static_cast<int>(cams.size()); ++v)
-    iou[v] = 1.0 - neg_iou_loss(hard_silhouette(V, templF, cams[v], res),
-                                hard_silhouette(cadN, cadF, cams[v], res));
+    iou[v] = 1.0 - neg_iou_loss(hard_silhouette(V, templF, cams[v], res), objective.target(v));
   r.train_iou = std::accumulate(iou.begin(), iou.end(), 0.0) / static_cast<double>(iou.size());
+  double pair_iou = 0;
+  int pairs = 0;
+  for (int v : rendered)
+    if (objective.stands_for(v) == 2)
+      pair_iou += 1.0 - neg_iou_loss(objective.target(v), objective.mirror_target(v)), ++pairs;
+  if (pairs > 0) r.cad_mirror_iou = pair_iou / pairs;
 
   r.V = (V / r.scale).rowwise() + r.center.transpose();
   r.F = templF;

@@ -18,7 +18,8 @@
 // Deterministic for given inputs and options (views are rendered in parallel with OpenMP when called
 // outside a parallel region; gradients are summed in view order, so the thread count does not matter).
 // Throws shape::Error when the CAD has no finite non-degenerate face, a coordinate is not finite, the
-// template is not closed genus 0, an option is out of range, or the loss becomes NaN.
+// template is not closed genus 0, an option is out of range, the loss becomes NaN, or symmetry is on and
+// the template has no mirror map (e.g. SoftRas's sphere; the message says to turn symmetry off).
 #include <string>
 #include <vector>
 
@@ -83,6 +84,15 @@ struct DeformOptions {
   ShrinkWrapOptions shrink_wrap;  // ShrinkWrap only
   double cull_eps = 1e-4;         // soft rasterizer: D < cull_eps skipped, D > 1 − cull_eps clamped
   unsigned seed = 0;              // drives the per-iteration view subsets
+  // Mirror-symmetric conversion about the normalized CAD's plane x = 0 (its bounding-box centre on the
+  // width axis): the template's mirror pairs (template/mirror_map.h) stay exact mirror images and its
+  // vertices on the plane stay on it, by optimizing one set of unknowns per pair
+  // (deform/vertex_parametrization.h). The training cameras are then mirror pairs
+  // (render/mirror_cameras.h: mirror_paired_sphere_cameras, or the pairs found among camera_angles) and
+  // one camera per pair is rendered, scored against both targets (DeformObjective::set_mirror_partners);
+  // views_per_iteration still counts views, a pair counting two, so a step renders about half as many.
+  // Off: the template's vertices move independently from the Fibonacci views (the behaviour before).
+  bool symmetry = true;
 };
 
 // SoftRas's demo_deform configuration: 120 views at 64×64, σ = 1e-4, 2000 iterations at a constant lr,
@@ -103,6 +113,10 @@ struct DeformResult {
   int iterations = 0;             // Adam steps taken
   std::vector<double> stage_iou;  // mean hard IoU at the stage's resolution after each stage round (only
                                   // measured when stages may repeat)
+  // Symmetric conversions: the CAD's own left-right agreement at the training views, the mean over
+  // mirror camera pairs of the hard-silhouette IoU between one camera's target and its partner's flipped
+  // (1 for a CAD symmetric about the plane; at the last stage's resolution); −1 when no pair was used.
+  double cad_mirror_iou = -1;
   double seconds = 0;             // wall time of the optimization
   double cpu_seconds = 0;         // CPU time of the calling thread (all of it when views run serially,
                                   // as inside a parallel loop over cars)
