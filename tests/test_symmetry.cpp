@@ -362,4 +362,13 @@ TEST(DeformCli, NoSymmetryGivesTheOldResultAndTheSettingIsRecorded) {
   };
   EXPECT_EQ(read_json(dir / "off" / "box.json")["parameters"]["symmetry"], false);
   EXPECT_EQ(read_json(dir / "on" / "box.json")["parameters"]["symmetry"], true);
+  // Without --views: 64 views in mirror pairs, or the 32 of the non-symmetric default.
+  for (const std::string& mode : {"", " --no-symmetry"}) {
+    const auto out = dir / ("default" + mode.substr(mode.empty() ? 0 : 3));
+    const auto run = shape::test::run_cli("deform --cad '" + (dir / "box.obj").string() +
+                                          "' --schedule 16:1e-3:2 --threads 1 --surface-weight 0 --out '" +
+                                          out.string() + "'" + mode);
+    ASSERT_EQ(run.status, 0) << run.output;
+    EXPECT_EQ(read_json(out / "box.json")["parameters"]["views"], mode.empty() ? 64 : 32) << mode;
+  }
 }

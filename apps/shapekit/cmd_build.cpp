@@ -75,9 +75,8 @@ shapekit::Command cmd(
       app.add_flag("--log-json", o->log_json, "progress as JSON lines on stderr");
       return [o] {
         shape::BuildOptions b = o->build;
-        b.deform = shape::deform_preset(o->schedule);
+        b.deform = shape::deform_preset(o->schedule, !o->no_symmetry);
         if (o->views > 0) b.deform.views = o->views;
-        b.deform.symmetry = !o->no_symmetry;
         b.eval = shape::eval_preset(o->eval);
         b.cluster.normalization = shape::parse_shape_normalization(o->normalization);
         if (!o->shard.empty()) parse_shard(o->shard, b);

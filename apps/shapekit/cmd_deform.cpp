@@ -45,13 +45,12 @@ struct Options {
 // --res sets the last stage's resolution (earlier stages keep their ratio to it, σ scales with the pixel
 // area); --iters sets the total step count, split over the stages in their original proportions.
 shape::DeformOptions make_options(const Options& o) {
-  shape::DeformOptions d = shape::deform_preset(o.reference ? "reference" : o.schedule);
+  shape::DeformOptions d = shape::deform_preset(o.reference ? "reference" : o.schedule, !o.no_symmetry);
   if (o.views > 0) d.views = o.views;
   if (o.views_per_iteration >= 0) d.views_per_iteration = o.views_per_iteration;
   d.seed = o.seed;
   if (o.surface_weight >= 0) d.surface_weight = o.surface_weight;
   if (o.repeat_below_iou >= 0) d.repeat_below_iou = o.repeat_below_iou;
-  d.symmetry = !o.no_symmetry;
   std::string cameras = o.cameras;
   if (cameras.empty() && o.reference) {
     // SoftRas's own cameras where the shared data has them; otherwise the Fibonacci stand-in.
@@ -59,7 +58,7 @@ shape::DeformOptions make_options(const Options& o) {
     const fs::path softras = fs::path(env ? env : "../shared") / "reference" / "softras" / "camera.npy";
     if (fs::exists(softras)) cameras = softras.string();
     std::cerr << "shapekit deform --reference: "
-              << (cameras.empty() ? "SoftRas's camera.npy not found, using 120 Fibonacci views"
+              << (cameras.empty() ? "SoftRas's camera.npy not found, using 120 lattice views"
                                   : "SoftRas's cameras from " + cameras)
               << std::endl;
   }
@@ -156,7 +155,7 @@ shapekit::Command cmd(
       app.add_option("--out", o->out, "output folder (<stem>.obj and <stem>.json per car)")->required();
       app.add_option("--template", o->templ,
                      "template mesh (closed genus 0; default: the 1352-vertex cube sphere)");
-      app.add_option("--views", o->views, "training views (default 32; reference 120)");
+      app.add_option("--views", o->views, "training views (default 64 in mirror pairs, 32 with --no-symmetry; reference 120)");
       app.add_option("--views-per-iter", o->views_per_iteration,
                      "views rendered per step (default 12; 0 = all)");
       app.add_option("--res", o->res, "final resolution (earlier stages scale with it)");

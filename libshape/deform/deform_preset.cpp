@@ -6,7 +6,9 @@
 
 namespace shape {
 
-DeformOptions deform_preset(const std::string& text) {
+namespace {
+
+DeformOptions named_preset(const std::string& text) {
   if (text == "default") return DeformOptions();
   if (text == "reference") return reference_deform_options();
   DeformOptions o;
@@ -34,6 +36,17 @@ DeformOptions deform_preset(const std::string& text) {
   }
   if (o.stages.empty() || text.back() == ',')
     throw Error("schedule '" + text + "': expected quick, default, reference or RES:SIGMA:ITERS[,...]");
+  return o;
+}
+
+}  // namespace
+
+DeformOptions deform_preset(const std::string& text, bool symmetry) {
+  DeformOptions o = named_preset(text);
+  if (!symmetry) {
+    if (o.views == DeformOptions().views) o.views = 32;
+    o.symmetry = false;
+  }
   return o;
 }
 

@@ -2,7 +2,10 @@
 // Named conversion schedules, for the command line and the pipeline: "quick" (12 views, 32² then 64², 100
 // steps, the 3D term's outer surface from 24 views at 256²: smoke runs and the tests), "default"
 // (DeformOptions' defaults), "reference" (SoftRas's demo_deform, reference_deform_options), or explicit
-// stages "RES:SIGMA:ITERS[,RES:SIGMA:ITERS...]" on the default options.
+// stages "RES:SIGMA:ITERS[,RES:SIGMA:ITERS...]" on the default options. symmetry false (`--no-symmetry`)
+// turns symmetric conversion off and gives "default" and stage lists the non-symmetric default of 32 views
+// (the symmetric default's 64 are 32 mirror pairs, rendering one of each), so that `--no-symmetry` converts
+// as shapekit did before symmetric conversion.
 // Throws shape::Error naming the text when it is none of these.
 #include <string>
 
@@ -10,6 +13,6 @@
 
 namespace shape {
 
-DeformOptions deform_preset(const std::string& text);
+DeformOptions deform_preset(const std::string& text, bool symmetry = true);
 
 }  // namespace shape

@@ -44,7 +44,10 @@ enum class DeformInit {
 };
 
 struct DeformOptions {
-  int views = 32;                   // training views, sphere_cameras(views, distance, angle, view_phase)
+  // Training views: mirror_paired_sphere_cameras(views, distance, angle, view_phase) when symmetric (64 =
+  // 32 mirror pairs, one camera of each rendered), sphere_cameras(...) otherwise (deform_preset's
+  // non-symmetric default is 32, the default before symmetric conversion; docs/conversion.md).
+  int views = 64;
   int views_per_iteration = 12;     // views per step, the next of a per-pass shuffled order (0: all)
   double camera_distance = 2.732;   // SoftRas's distance
   double viewing_angle_deg = 15.0;  // SoftRas demo_deform's half field of view
