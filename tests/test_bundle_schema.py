@@ -144,7 +144,7 @@ def main():
         assert "rejected 1 car(s): implausible tilt" in r.stdout, r.stdout
         rej = json.loads((tmp / "lm" / "landmarks.json").read_text())["rejected"]
         assert rej["counts"]["implausible tilt"] == 1
-        assert rej["cars"][0]["annotation"] == ann["annotations"][0]["id"]
+        assert rej["cars"][0]["annotation_id"] == ann["annotations"][0]["id"]
 
         # Landmarks for a set without annotations: another synthetic set takes the first bundle's table.
         inp2, bundle2 = tmp / "input2", tmp / "bundle2"
@@ -164,7 +164,7 @@ def main():
             assert abs(kp2["confidence"][k] - d["source_confidence"][k] * d["agreement"][k]) < 1e-12
         assert np.median(d["agreement"]) > 0.3, d["agreement"]  # two sets of similar cars agree
         man2 = json.loads((bundle2 / "manifest.json").read_text())
-        assert "annotations" not in man2["inputs"] and man2["inputs"]["landmarks_from"]
+        assert man2["inputs"]["annotations"] is None and man2["inputs"]["landmarks_from"]
         if (gsnet / "kpts_mapping" / "kpts_mapping.npy").exists():
             # GSNet's release is on SoftRas's sphere: other faces, so its vertex ids mean other points here.
             r = run(*build2, "--landmarks-from", gsnet, check=False)

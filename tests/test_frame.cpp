@@ -128,12 +128,12 @@ TEST(CanonicalFrame, StatedAxesAndLengthWin) {
   shape::apply_frame(f, V, C);
   EXPECT_NEAR(C.col(2).maxCoeff() - C.col(2).minCoeff(), 9.0, 1e-9);
   // The record round-trips, and a broken one is refused naming the file.
-  const shape::CanonicalFrame g = shape::canonical_frame_from_json(shape::to_json(f), "cad.json");
+  const shape::CanonicalFrame g = shape::canonical_frame_from_json(nlohmann::json(f), "cad.json");
   EXPECT_EQ(g.rotation, f.rotation);
   EXPECT_EQ(g.scale, f.scale);
   EXPECT_EQ(g.translation, f.translation);
-  EXPECT_EQ(shape::to_json(g), shape::to_json(f));
-  nlohmann::json bad = shape::to_json(f);
+  EXPECT_EQ(nlohmann::json(g), nlohmann::json(f));
+  nlohmann::json bad = nlohmann::json(f);
   bad["rotation"][0][0] = 2.0;
   try {
     shape::canonical_frame_from_json(bad, "cad.json");
@@ -170,7 +170,7 @@ TEST(CanonicalFrame, ApolloCar3DKeepsTheIdentityRotation) {
     shape::read_mesh(e.path(), V, F);
     const shape::CanonicalFrame f = shape::canonical_frame(V, F, {}, e.path().string());
     EXPECT_TRUE(f.identity_rotation())
-        << e.path() << ": " << shape::describe(f) << "; scores " << shape::to_json(f)["up_scores"].dump();
+        << e.path() << ": " << shape::describe(f) << "; scores " << nlohmann::json(f)["up_scores"].dump();
     EXPECT_EQ(f.translation, Eigen::Vector3d::Zero()) << e.path();  // the origin the poses refer to
     if (f.up_margin < worst) worst = f.up_margin, worst_car = e.path().stem().string();
     ++cars;
@@ -285,7 +285,7 @@ TEST(PrepareCad, DecimatesAboveTheBudgetAndRecordsWhatItDid) {
   EXPECT_NEAR(PV.col(2).maxCoeff(), 2.0, 0.02);  // metres, front +z kept
   EXPECT_EQ(p.frame.front_source, "assumed");
   EXPECT_EQ(p.frame.rotation.row(1), Eigen::RowVector3d(0, -1, 0));  // up +y → the canonical −y
-  const nlohmann::json j = shape::to_json(p);
+  const nlohmann::json j = p;
   EXPECT_EQ(j["decimate"]["output_faces"].get<long>(), PF.rows());
   EXPECT_EQ(j["frame"]["unit"], "cm");
   o.max_faces = 2;
@@ -316,7 +316,7 @@ TEST(FrameCli, BadFrameOptionsGetOneLineErrors) {
                {"--up +z --front -z", "same axis"},
                {"--unit yd", "bad unit 'yd'"},
                {"--length 0 --unit mm", ""},
-               {"--length -3", "--length must be positive"},
+               {"--length -3", "--length: value -3 not in [0, 1e+06]"},
                {"--length 4 --unit mm", "not both"}};
   for (const auto& c : cases) {
     const auto r = shape::test::run_cli(base + c.args);

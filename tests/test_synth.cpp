@@ -161,6 +161,6 @@ TEST(Synth, Cli) {
   EXPECT_EQ(std::distance(fs::directory_iterator(dir / "set" / "car_models_json"), fs::directory_iterator()),
             3);
   const auto bad = shape::test::run_cli("synth --out '" + (dir / "x").string() + "' --cars 0");
-  EXPECT_EQ(bad.status, 1);
-  EXPECT_NE(bad.output.find("synth: cars"), std::string::npos) << bad.output;
+  EXPECT_NE(bad.status, 0);
+  EXPECT_NE(bad.output.find("--cars: value 0 not in [1, 100000]"), std::string::npos) << bad.output;
 }

@@ -3,6 +3,8 @@
 // axes and unit, and the face budget above which it is decimated.
 #include <CLI/CLI.hpp>
 
+#include "apps/shapekit/validators.h"
+
 #include "libshape/mesh/prepare_cad.h"
 
 namespace shapekit {
@@ -14,17 +16,20 @@ inline void add_prepare_options(CLI::App& app, shape::PrepareOptions& p) {
                  "the CAD set's front axis (default: the longest extent, its + end taken as the front)");
   app.add_option("--unit", p.frame.unit, "the CAD set's unit: m, cm, mm, in, ft (default: m)");
   app.add_option("--length", p.frame.length,
-                 "rescale each model so that its length is this many metres (instead of --unit)");
+                 "rescale each model so that its length is this many metres (instead of --unit)")
+      ->check(shapekit::finite_range(0, 1e6));  // 0: not stated
   app.add_flag(
       "--center", p.frame.center,
       "move each model's bounding-box centre to the origin (default: keep the CAD's origin, to which "
       "pose annotations refer)");
   app.add_option("--max-faces", p.max_faces,
                  "decimate a CAD model above this many faces after clean-up (0: never)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(shapekit::int_range(0, 2000000000));
   app.add_option("--close-holes", p.close_holes,
                  "close open shells (window holes): fill boundary loops of up to N corners (0: off)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(shapekit::int_range(0, 1000000));
 }
 
 }  // namespace shapekit

@@ -22,6 +22,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include "libshape/landmarks/landmarks_record.h"
 #include "libshape/landmarks/vote_landmarks.h"
 
 namespace shape {
@@ -75,18 +76,25 @@ void from_json(const nlohmann::json& j, KeypointRecord& r);
 void set_flip_pairs(KeypointRecord& r, const FlipPairs& pairs);
 
 // The record of a voted table: names from `annotations` (keypoint_names_for), per keypoint the landmark
-// vertex and confidence = votes / cars_voting from `vote_keypoints` (the pipeline's per-keypoint list:
-// "landmark", "votes", "cars_voting", else "cars_labelled"), flip pairs from the table's `candidates` on
+// vertex and confidence = votes / cars_voting from `vote_keypoints` (landmarks.json's list), flip pairs from the table's `candidates` on
 // `meshes` with `mirror` (derive_flip_pairs). Throws what those throw, and shape::Error when the list has
 // not 66 entries.
 KeypointRecord vote_keypoint_record(const std::filesystem::path& annotations,
-                                    const nlohmann::json& vote_keypoints,
+                                    const std::vector<LandmarkKeypoint>& vote_keypoints,
                                     const std::vector<std::vector<LandmarkCandidate>>& candidates,
                                     const std::vector<Eigen::MatrixXd>& meshes,
                                     const Eigen::VectorXi& mirror);
 
 // The manifest's short form: names source, pairs method, the flip pairs, confidence per keypoint.
-nlohmann::json keypoint_summary(const KeypointRecord& r);
+struct KeypointSummary {
+  std::string source, names_source, pairs_method;
+  std::vector<std::array<int, 2>> flip_pairs;
+  std::vector<double> confidence;
+  std::string file = "keypoints.json";
+};
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(KeypointSummary, source, names_source, pairs_method, flip_pairs,
+                                   confidence, file)
+KeypointSummary keypoint_summary(const KeypointRecord& r);
 
 // Reads BUNDLE/keypoints.json. Throws shape::Error naming the file when it cannot be read, is not JSON or
 // not a keypoint record, or its lists do not have one entry per keypoint.

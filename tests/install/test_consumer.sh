@@ -68,5 +68,7 @@ set +e
 status=$?
 set -e
 [[ $status -eq 0 || $status -eq 77 ]] || fail "the consumer failed (status $status)"
-ldd "$tmp/consumer/blend_bundle" | grep -q "$prefix/$libdir/libshape.so" || fail "the consumer did not load the installed libshape.so"
+# ldd's whole output first: `ldd | grep -q` fails under pipefail when grep stops reading early (SIGPIPE).
+libs=$(ldd "$tmp/consumer/blend_bundle")
+grep -q "$prefix/$libdir/libshape.so" <<<"$libs" || fail "the consumer did not load the installed libshape.so"
 exit $status
