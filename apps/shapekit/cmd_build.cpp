@@ -16,7 +16,7 @@ struct Options {
   shape::BuildOptions build;
   std::string schedule = "default", eval = "default", shard, normalization = "center";
   int views = 0;
-  bool quiet = false, log_json = false;
+  bool quiet = false, log_json = false, no_symmetry = false;
 };
 
 // "i/n" → (i, n).
@@ -52,6 +52,8 @@ shapekit::Command cmd(
           ->capture_default_str();
       app.add_option("--views", o->views, "conversion training views (0: the schedule's)")
           ->check(shapekit::int_range(0, 100000));
+      app.add_flag("--no-symmetry", o->no_symmetry,
+                   "conversion: let the template's mirror pairs move independently (default: symmetric)");
       app.add_option("--eval", o->eval, "evaluation preset: quick or default")->capture_default_str();
       app.add_option("--clusters", b.cluster.k, "number of shape clusters")
           ->capture_default_str()
@@ -97,7 +99,7 @@ shapekit::Command cmd(
       app.add_flag("--log-json", o->log_json, "progress as JSON lines on stderr");
       return [o] {
         shape::BuildOptions b = o->build;
-        b.deform = shape::deform_preset(o->schedule);
+        b.deform = shape::deform_preset(o->schedule, !o->no_symmetry);
         if (o->views > 0) b.deform.views = o->views;
         b.eval = shape::eval_preset(o->eval);
         b.cluster.normalization = shape::parse_shape_normalization(o->normalization);

@@ -39,13 +39,13 @@ struct Options {
   int views = 0, res = 0, iters = 0, threads = 2, views_per_iteration = -1;
   double surface_weight = -1, repeat_below_iou = -1;
   unsigned seed = 0;
-  bool reference = false;
+  bool reference = false, no_symmetry = false;
   shape::PrepareOptions prepare;
 };
 
 shape::DeformOptions make_options(const Options& o) {
-  shape::DeformOptions d =
-      shape::rescale_schedule(shape::deform_preset(o.reference ? "reference" : o.schedule), o.res, o.iters);
+  shape::DeformOptions d = shape::rescale_schedule(
+      shape::deform_preset(o.reference ? "reference" : o.schedule, !o.no_symmetry), o.res, o.iters);
   if (o.views > 0) d.views = o.views;
   if (o.views_per_iteration >= 0) d.views_per_iteration = o.views_per_iteration;
   d.seed = o.seed;
@@ -58,7 +58,7 @@ shape::DeformOptions make_options(const Options& o) {
     const fs::path softras = fs::path(env ? env : "../shared") / "reference" / "softras" / "camera.npy";
     if (fs::exists(softras)) cameras = softras.string();
     std::cerr << "shapekit deform --reference: "
-              << (cameras.empty() ? "SoftRas's camera.npy not found, using 120 Fibonacci views"
+              << (cameras.empty() ? "SoftRas's camera.npy not found, using 120 lattice views"
                                   : "SoftRas's cameras from " + cameras)
               << std::endl;
   }
@@ -101,7 +101,8 @@ shapekit::Command cmd(
       app.add_option("--out", o->out, "output folder (<stem>.obj and <stem>.json per car)")->required();
       app.add_option("--template", o->templ,
                      "template mesh (closed genus 0; default: the 1352-vertex cube sphere)");
-      app.add_option("--views", o->views, "training views (default 32; reference 120)")
+      app.add_option("--views", o->views,
+                     "training views (default 64 in mirror pairs, 32 with --no-symmetry; reference 120)")
           ->check(shapekit::int_range(1, 100000));
       app.add_option("--views-per-iter", o->views_per_iteration,
                      "views rendered per step (default 12; 0 = all)")
@@ -133,6 +134,9 @@ shapekit::Command cmd(
           ->check(CLI::IsMember({"ellipsoid", "template", "shrink-wrap"}));
       app.add_flag("--reference", o->reference,
                    "SoftRas demo_deform's configuration (120 views, 64², σ 1e-4, 2000 steps)");
+      app.add_flag("--no-symmetry", o->no_symmetry,
+                   "let the template's mirror pairs move independently (default: the result is exactly "
+                   "mirror-symmetric about the width axis and half the views are rendered)");
       shapekit::add_prepare_options(app, o->prepare);
       return [o] {
         shape::check_frame_options(o->prepare.frame, "shapekit deform");

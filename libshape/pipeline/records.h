@@ -52,9 +52,10 @@ struct ConversionQuality {
   std::optional<long> genus;  // absent where mesh_info cannot tell (not a manifold)
   int flipped_faces = 0;      // against the template (eval/mesh_quality.h)
   int self_intersections = 0;
+  double cad_mirror_iou = -1;  // DeformResult::cad_mirror_iou (−1: not a symmetric conversion)
 };
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ConversionQuality, train_iou, closed, genus, flipped_faces,
-                                   self_intersections)
+                                   self_intersections, cad_mirror_iou)
 
 struct ConversionRecord {
   std::string input;           // the CAD file
