@@ -115,6 +115,68 @@ TEST(LeaveOneOut, EqualsExplicitRefit) {
   }
 }
 
+// Slow, obviously correct reference for one fold: fit_pca on the other rows of the group, then project.
+double refit_error_mm(const Eigen::MatrixXd& X, const std::vector<int>& group, int held,
+                      const shape::PcaOptions& o, int* components) {
+  std::vector<int> rows;
+  for (int j : group)
+    if (j != held) rows.push_back(j);
+  Eigen::MatrixXd T(static_cast<Eigen::Index>(rows.size()), X.cols());
+  for (std::size_t j = 0; j < rows.size(); ++j) T.row(static_cast<Eigen::Index>(j)) = X.row(rows[j]);
+  const shape::PcaModel m = shape::fit_pca(T, o);
+  *components = m.size();
+  return shape::mean_vertex_error_mm(X.row(held), m.reconstruct(m.project(X.row(held))));
+}
+
+// The downdated folds (single PCA and per cluster) against refitting: random full-rank data, low-rank data
+// with noise, and repeated rows (the "many models" benchmark's construction), with a cluster of one.
+TEST(LeaveOneOut, DowndateEqualsRefitOnRandomAndRepeatedData) {
+  std::vector<Eigen::MatrixXd> sets;
+  sets.push_back(low_rank(31, 45, 45, 0.0, 11));  // full rank: every direction has variance
+  sets.push_back(low_rank(37, 24, 5, 0.05, 12));
+  Eigen::MatrixXd rep(40, 18);
+  const Eigen::MatrixXd base = low_rank(13, 18, 6, 0.1, 13);
+  for (int i = 0; i < 40; ++i) rep.row(i) = base.row(i % 13);
+  sets.push_back(rep);
+  for (const Eigen::MatrixXd& X : sets) {
+    const int n = static_cast<int>(X.rows());
+    // 1e-9 relative, or rounding (1e-12 of the data's scale, in mm) for a row its fold represents exactly.
+    const double floor = 1e-12 * 1000.0 * X.cwiseAbs().maxCoeff();
+    Eigen::VectorXi labels(n);
+    for (int i = 0; i < n; ++i) labels[i] = i == n - 1 ? 2 : i % 2;  // cluster 2 has one member
+    for (double ev : {0.7, 0.95, 1.0}) {
+      shape::PcaOptions o;
+      o.explained_variance = ev;
+      o.max_components = 6;
+      const shape::LooComparison c = shape::leave_one_out_comparison(X, labels, o);
+      shape::PcaOptions single = o;
+      single.max_components = c.single_components;
+      single.explained_variance = 1.0;
+      std::vector<int> everyone(n), group;
+      for (int i = 0; i < n; ++i) everyone[i] = i;
+      for (int i = 0; i < n; ++i) {
+        int r = 0;
+        const double s = refit_error_mm(X, everyone, i, single, &r);
+        EXPECT_NEAR(c.single_pca[i], s, std::max(1e-9 * s, floor)) << "row " << i << " ev " << ev;
+        group.clear();
+        for (int j = 0; j < n; ++j)
+          if (labels[j] == labels[i]) group.push_back(j);
+        if (group.size() < 2) {
+          EXPECT_TRUE(std::isnan(c.divide_conquer[i]));
+          EXPECT_EQ(c.divide_components[i], 0);
+          continue;
+        }
+        const double d = refit_error_mm(X, group, i, o, &r);
+        EXPECT_EQ(c.divide_components[i], r) << "row " << i << " ev " << ev;
+        EXPECT_NEAR(c.divide_conquer[i], d, std::max(1e-9 * d, floor)) << "row " << i << " ev " << ev;
+      }
+      const shape::LooComparison again = shape::leave_one_out_comparison(X, labels, o);
+      EXPECT_TRUE(again.single_pca == c.single_pca);  // deterministic, threads or not
+      EXPECT_TRUE(again.divide_components == c.divide_components);
+    }
+  }
+}
+
 TEST(LeaveOneOut, MeanVertexErrorInMillimetres) {
   Eigen::RowVectorXd a = Eigen::RowVectorXd::Zero(6), b(6);
   b << 0.003, 0.004, 0, 0, 0, 0.001;  // vertex 0 moved 5 mm, vertex 1 moved 1 mm

@@ -21,53 +21,160 @@ double projection_error_mm(const PcaModel& m, const Eigen::RowVectorXd& x) {
   return mean_vertex_error_mm(x, m.reconstruct(m.project(x)));
 }
 
-// Leave-one-out folds through the Gram matrix: a fold's PCA only serves to project one car, and the
-// projection onto the leading eigenvectors of the fold's centred Gram matrix (m × m) equals the projection
-// onto fit_pca's components, with the same component rule, without an SVD of m × d per fold.
-class GramFolds {
+// Leave-one-out folds by a rank-one downdate. A fold's PCA only serves to project one car. The fold's scatter
+// matrix is the whole set's minus rho z z^T (z = the held-out row minus the set's mean, rho = n / (n − 1)),
+// so in the eigenbasis of the set's centred Gram matrix (one decomposition for all folds) it is
+// diag(lambda) − rho c c^T, with c the held-out row's coordinates. Its leading eigenpairs are the roots of
+// the secular equation 1 = rho sum_k c_k^2 / (lambda_k − mu), one per interval between adjacent poles, and
+// eigenvectors (c_k / (lambda_k − mu))_k: O(n) per root and iteration instead of an O(n^3) decomposition per
+// fold. Same subspace and component rule as fit_pca on the fold, so the same error up to rounding.
+class DowndateFolds {
  public:
-  explicit GramFolds(const Eigen::MatrixXd& X)
-      : Y_(X.rowwise() - X.colwise().mean()), K_(Y_ * Y_.transpose()) {}
+  DowndateFolds(const Eigen::MatrixXd& X, const std::vector<int>& rows)
+      : Y_(select_rows(X, rows)) {
+    Y_.rowwise() -= Y_.colwise().mean();
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Y_ * Y_.transpose());
+    lambda_ = eig.eigenvalues().reverse().cwiseMax(0.0);
+    U_ = eig.eigenvectors().rowwise().reverse();
+  }
 
-  // Error (mm) of row `held` projected on the PCA of `rows` without `held`; *components (where given) gets
-  // the number of components kept.
-  double error_mm(const std::vector<int>& rows, int held, const PcaOptions& options,
-                  int* components = nullptr) const {
-    std::vector<int> s;
-    for (int r : rows)
-      if (r != held) s.push_back(r);
-    const Eigen::Index m = static_cast<Eigen::Index>(s.size());
-    Eigen::MatrixXd Ks(m, m);
-    Eigen::VectorXd t(m);
-    for (Eigen::Index a = 0; a < m; ++a) {
-      t[a] = K_(s[a], held);
-      for (Eigen::Index b = 0; b < m; ++b) Ks(a, b) = K_(s[a], s[b]);
+  // Error (mm) of rows[held] projected on the PCA of the other rows; *components (where given) gets the
+  // number of components kept.
+  double error_mm(Eigen::Index held, const PcaOptions& options, int* components = nullptr) const {
+    const Eigen::Index n = Y_.rows(), m = n - 1;
+    const double rho = static_cast<double>(n) / static_cast<double>(m);
+    const Eigen::VectorXd c = U_.row(held).transpose().cwiseProduct(lambda_.cwiseSqrt());
+    const double cnorm = c.norm();
+    const double eps = std::numeric_limits<double>::epsilon();
+    // Poles whose coordinate is negligible stay eigenvalues (eigenvector e_k, orthogonal to c); a pole
+    // (numerically) equal to the previous one gives its weight to it, leaving an eigenvalue there whose
+    // eigenvector is orthogonal to c.
+    std::vector<Eigen::Index> poles;   // secular poles, decreasing
+    std::vector<double> weight;        // rho c_k^2 summed over merged poles
+    std::vector<double> still;         // unchanged eigenvalues, decreasing
+    std::vector<Eigen::Index> still_k; // their index k, or -1 where orthogonal to c without being e_k
+    const double tiny = 4 * eps * std::max(lambda_[0], std::numeric_limits<double>::min());
+    for (Eigen::Index k = 0; k < n; ++k) {
+      if (rho * std::abs(c[k]) * cnorm <= tiny) {
+        still.push_back(lambda_[k]);
+        still_k.push_back(k);
+      } else if (!poles.empty() && lambda_[poles.back()] - lambda_[k] <= tiny) {
+        weight.back() += rho * c[k] * c[k];
+        still.push_back(lambda_[k]);
+        still_k.push_back(-1);
+      } else {
+        poles.push_back(k);
+        weight.push_back(rho * c[k] * c[k]);
+      }
     }
-    const Eigen::VectorXd row_mean = Ks.rowwise().mean();
-    const double all_mean = row_mean.mean();
-    // H K H with H the centring matrix.
-    const Eigen::MatrixXd Kc =
-        ((Ks.colwise() - row_mean).rowwise() - row_mean.transpose()).array() + all_mean;
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Kc);
-    const Eigen::VectorXd lambda = eig.eigenvalues().reverse().cwiseMax(0.0);
-    const Eigen::MatrixXd U = eig.eigenvectors().rowwise().reverse();
-    const int r =
-        select_components(lambda / static_cast<double>(std::max<Eigen::Index>(m - 1, 1)), m, options);
+    const std::size_t q = poles.size();
+    // Root j of the secular equation, in (pole j+1, pole j) (below the last pole for j = q − 1), returned as
+    // an origin (a pole) plus an offset so that lambda_k − mu = (lambda_k − origin) − offset keeps its
+    // relative accuracy near the origin.
+    auto root = [&](std::size_t j, double* origin) {
+      const double hi = lambda_[poles[j]];
+      const double lo = j + 1 < q ? lambda_[poles[j + 1]] : hi - rho * cnorm * cnorm;
+      auto f = [&](double o, double t) {
+        double s = 0;
+        for (std::size_t p = 0; p < q; ++p) s += weight[p] / ((lambda_[poles[p]] - o) - t);
+        return 1.0 - s;
+      };
+      const double mid = 0.5 * (lo + hi);
+      double a, b;  // the root is at origin + t, t in (a, b)
+      if (f(mid, 0.0) > 0) {  // f decreases from +inf at lo to −inf at hi
+        *origin = hi;
+        a = mid - hi;
+        b = 0;
+      } else {
+        *origin = lo;
+        a = 0;
+        b = mid - lo;
+      }
+      for (int it = 0; it < 2000; ++it) {
+        const double t = 0.5 * (a + b);
+        if (t <= a || t >= b) break;
+        (f(*origin, t) > 0 ? a : b) = t;
+      }
+      return 0.5 * (a + b);
+    };
+    // Eigenvalues in decreasing order, merging roots and unchanged eigenvalues, through fit_pca's rule.
+    struct Pair {
+      double value;
+      double origin, offset;  // a root (k < 0): mu = origin + offset
+      Eigen::Index k;         // an unchanged eigenvalue: its index, or -1
+      bool is_root;
+    };
+    std::vector<Pair> top;
+    std::size_t next_root = 0, next_still = 0;
+    double root_origin = 0, root_offset = 0;
+    bool have_root = false;
+    auto next = [&]() {
+      if (!have_root && next_root < q) {
+        root_offset = root(next_root, &root_origin);
+        have_root = true;
+      }
+      const double rv = have_root ? root_origin + root_offset : -std::numeric_limits<double>::infinity();
+      if (have_root && (next_still >= still.size() || rv >= still[next_still])) {
+        have_root = false;
+        ++next_root;
+        return Pair{std::max(rv, 0.0), root_origin, root_offset, -1, true};
+      }
+      const Pair p{std::max(still[next_still], 0.0), 0, 0, still_k[next_still], false};
+      ++next_still;
+      return p;
+    };
+    double trace = -rho * cnorm * cnorm;
+    for (Eigen::Index k = 0; k < n; ++k) trace += lambda_[k];
+    const double scale = 1.0 / static_cast<double>(std::max<Eigen::Index>(m - 1, 1));
+    const double total = std::max(trace, 0.0) * scale;
+    const Eigen::Index cap = std::min<Eigen::Index>(options.max_components, m - 1);
+    int r = 0;
+    if (total > 0 && n > 1) {
+      double cumulative = 0, negligible = 0;
+      while (r < cap && cumulative < options.explained_variance * total) {
+        const Pair p = next();
+        if (r == 0) negligible = 1e-12 * p.value * scale;
+        if (!(p.value * scale > negligible)) break;
+        cumulative += p.value * scale;
+        top.push_back(p);
+        ++r;
+      }
+    }
     if (components) *components = r;
-    // Centred cross products of the fold's rows with the held-out row, then the weights w (m) such that the
-    // projection is mean + sum_a w_a (y_a - mean).
-    Eigen::VectorXd k = t - row_mean;
-    k.array() -= k.mean();
-    Eigen::VectorXd w = U.leftCols(r) * (U.leftCols(r).transpose() * k).cwiseQuotient(lambda.head(r));
-    w.array() += (1.0 - w.sum()) / static_cast<double>(m);  // mean coefficient folded in: y = sum_a w_a y_a
-    Eigen::RowVectorXd y = Eigen::RowVectorXd::Zero(Y_.cols());
-    for (Eigen::Index a = 0; a < m; ++a) y += w[a] * Y_.row(s[a]);
-    return mean_vertex_error_mm(Y_.row(held), y);
+    // Projection of c onto the kept eigenvectors, as g_k c_k per coordinate.
+    Eigen::VectorXd g = Eigen::VectorXd::Zero(n);
+    Eigen::VectorXd inv(n);
+    for (const Pair& p : top) {
+      if (!p.is_root) {
+        if (p.k >= 0) g[p.k] = 1;
+        continue;
+      }
+      double dot = 0, norm2 = 0;
+      inv.setZero();
+      for (std::size_t pi = 0; pi < q; ++pi) {
+        // Every coordinate merged into this pole shares its denominator.
+        const Eigen::Index k0 = poles[pi];
+        const Eigen::Index k1 = pi + 1 < q ? poles[pi + 1] : n;
+        for (Eigen::Index k = k0; k < k1; ++k) {
+          if (rho * std::abs(c[k]) * cnorm <= tiny) continue;
+          inv[k] = 1.0 / ((lambda_[k] - p.origin) - p.offset);
+          dot += c[k] * c[k] * inv[k];
+          norm2 += c[k] * c[k] * inv[k] * inv[k];
+        }
+      }
+      g += (dot / norm2) * inv;
+    }
+    // Residual of the held-out row against the fold mean, (I − P)(y − mean_fold) = rho (z − V P c), with
+    // V_k = Y^T U_k / sqrt(lambda_k) and (P c)_k = g_k c_k = g_k sqrt(lambda_k) U_held,k.
+    const Eigen::VectorXd w = U_ * g.cwiseProduct(U_.row(held).transpose());
+    const Eigen::RowVectorXd e = rho * (Y_.row(held) - w.transpose() * Y_);
+    return mean_vertex_error_mm(e, Eigen::RowVectorXd::Zero(e.size()));
   }
 
  private:
-  Eigen::MatrixXd Y_;  // rows centred on the overall mean (the Gram matrix is then well scaled)
-  Eigen::MatrixXd K_;
+  Eigen::MatrixXd Y_;       // rows centred on their mean
+  Eigen::VectorXd lambda_;  // eigenvalues of Y Y^T, decreasing, clipped at 0
+  Eigen::MatrixXd U_;       // its eigenvectors, as columns
 };
 
 }  // namespace
@@ -112,7 +219,15 @@ LooComparison leave_one_out_comparison(const Eigen::MatrixXd& X, const Eigen::Ve
   single.explained_variance = 1.0;  // exactly single_components (unless the data has fewer directions)
   std::vector<int> everyone(n);
   for (int i = 0; i < n; ++i) everyone[i] = i;
-  const GramFolds folds(X);
+  const DowndateFolds folds(X, everyone);
+  std::vector<DowndateFolds> cluster_folds;
+  std::vector<int> fold_of(k, -1), local(n);
+  for (int c = 0; c < k; ++c) {
+    for (std::size_t a = 0; a < members[c].size(); ++a) local[members[c][a]] = static_cast<int>(a);
+    if (members[c].size() < 2) continue;
+    fold_of[c] = static_cast<int>(cluster_folds.size());
+    cluster_folds.emplace_back(X, members[c]);
+  }
   const PcaModel global = fit_pca(X, single);
   out.single_pca_fit.resize(n);
   for (int i = 0; i < n; ++i) out.single_pca_fit[i] = projection_error_mm(global, X.row(i));
@@ -123,13 +238,13 @@ LooComparison leave_one_out_comparison(const Eigen::MatrixXd& X, const Eigen::Ve
     for (int j = 0; j < n; ++j)
       if (j != i) best = std::min(best, mean_vertex_error_mm(X.row(i), X.row(j)));
     out.retrieval[i] = best;
-    out.single_pca[i] = folds.error_mm(everyone, i, single);
-    const auto& rows = members[labels[i]];
-    if (rows.size() < 2) {
+    out.single_pca[i] = folds.error_mm(i, single);
+    const int f = fold_of[labels[i]];
+    if (f < 0) {
       out.divide_conquer[i] = std::numeric_limits<double>::quiet_NaN();
       out.divide_components[i] = 0;
     } else {
-      out.divide_conquer[i] = folds.error_mm(rows, i, options, &out.divide_components[i]);
+      out.divide_conquer[i] = cluster_folds[f].error_mm(local[i], options, &out.divide_components[i]);
     }
   }
   return out;
