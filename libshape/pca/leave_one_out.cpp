@@ -17,6 +17,15 @@ Eigen::MatrixXd select_rows(const Eigen::MatrixXd& X, const std::vector<int>& ro
   return out;
 }
 
+// mean_vertex_error_mm on raw storage, so the retrieval's n^2 pairs read contiguous columns of X^T instead
+// of copying strided rows of X.
+double vertex_error_mm(const double* a, const double* b, Eigen::Index nv) {
+  double sum = 0;
+  for (Eigen::Index v = 0; v < nv; ++v)
+    sum += (Eigen::Map<const Eigen::Vector3d>(a + 3 * v) - Eigen::Map<const Eigen::Vector3d>(b + 3 * v)).norm();
+  return 1000.0 * sum / static_cast<double>(nv);
+}
+
 double projection_error_mm(const PcaModel& m, const Eigen::RowVectorXd& x) {
   return mean_vertex_error_mm(x, m.reconstruct(m.project(x)));
 }
@@ -183,10 +192,7 @@ double mean_vertex_error_mm(const Eigen::RowVectorXd& a, const Eigen::RowVectorX
   if (a.size() != b.size() || a.size() % 3 != 0 || a.size() == 0)
     throw Error("mesh error: flattened meshes of " + std::to_string(a.size()) + " and " +
                 std::to_string(b.size()) + " values");
-  const Eigen::Index nv = a.size() / 3;
-  double sum = 0;
-  for (Eigen::Index v = 0; v < nv; ++v) sum += (a.segment<3>(3 * v) - b.segment<3>(3 * v)).norm();
-  return 1000.0 * sum / static_cast<double>(nv);
+  return vertex_error_mm(a.data(), b.data(), a.size() / 3);
 }
 
 LooComparison leave_one_out_comparison(const Eigen::MatrixXd& X, const Eigen::VectorXi& labels,
@@ -232,11 +238,13 @@ LooComparison leave_one_out_comparison(const Eigen::MatrixXd& X, const Eigen::Ve
   out.single_pca_fit.resize(n);
   for (int i = 0; i < n; ++i) out.single_pca_fit[i] = projection_error_mm(global, X.row(i));
 
+  const Eigen::MatrixXd Xt = X.transpose();  // one mesh per column
+  const Eigen::Index nv = X.cols() / 3;  // a length that is not 3 per vertex threw above (the in-sample fits)
 #pragma omp parallel for schedule(dynamic)
   for (int i = 0; i < n; ++i) {
     double best = std::numeric_limits<double>::infinity();
     for (int j = 0; j < n; ++j)
-      if (j != i) best = std::min(best, mean_vertex_error_mm(X.row(i), X.row(j)));
+      if (j != i) best = std::min(best, vertex_error_mm(Xt.col(i).data(), Xt.col(j).data(), nv));
     out.retrieval[i] = best;
     out.single_pca[i] = folds.error_mm(i, single);
     const int f = fold_of[labels[i]];
