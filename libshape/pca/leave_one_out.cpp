@@ -21,8 +21,8 @@ Eigen::MatrixXd select_rows(const Eigen::MatrixXd& X, const std::vector<int>& ro
 // of copying strided rows of X.
 double vertex_error_mm(const double* a, const double* b, Eigen::Index nv) {
   double sum = 0;
-  for (Eigen::Index v = 0; v < nv; ++v)
-    sum += (Eigen::Map<const Eigen::Vector3d>(a + 3 * v) - Eigen::Map<const Eigen::Vector3d>(b + 3 * v)).norm();
+  using V3 = Eigen::Map<const Eigen::Vector3d>;
+  for (Eigen::Index v = 0; v < nv; ++v) sum += (V3(a + 3 * v) - V3(b + 3 * v)).norm();
   return 1000.0 * sum / static_cast<double>(nv);
 }
 
@@ -109,7 +109,7 @@ class DowndateFolds {
     // Eigenvalues in decreasing order, merging roots and unchanged eigenvalues, through fit_pca's rule.
     struct Pair {
       double value;
-      double origin, offset;  // a root (k < 0): mu = origin + offset
+      double origin, offset;  // a root: mu = origin + offset
       Eigen::Index k;         // an unchanged eigenvalue: its index, or -1
       bool is_root;
     };

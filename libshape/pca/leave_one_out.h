@@ -27,7 +27,9 @@ struct LooComparison {
 };
 
 // X: n × 3V meshes in metres; labels: cluster per row in [0, k). Cars are projected (least squares) onto the
-// refitted basis; the cluster of the held-out car is taken as known, as in GSNet's comparison.
+// refitted basis; the cluster of the held-out car is taken as known, as in GSNet's comparison. Each fold
+// equals refitting fit_pca without the car (up to rounding) but costs O(n d + n^2) after one O(n^2 d + n^3)
+// decomposition per space (d = X.cols()), so the whole comparison is O(n^2 d + n^3), not O(n^4).
 // Throws shape::Error when labels do not match X, a label is negative, or X has fewer than 2 rows.
 LooComparison leave_one_out_comparison(const Eigen::MatrixXd& X, const Eigen::VectorXi& labels,
                                        const PcaOptions& options = {});
