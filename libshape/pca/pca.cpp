@@ -16,6 +16,14 @@ Eigen::MatrixXd PcaModel::reconstruct(const Eigen::MatrixXd& C) const {
   return (C * components).rowwise() + mean;
 }
 
+void fix_component_signs(Eigen::MatrixXd& components) {
+  for (Eigen::Index i = 0; i < components.rows(); ++i) {
+    Eigen::Index arg;
+    components.row(i).cwiseAbs().maxCoeff(&arg);
+    if (components(i, arg) < 0) components.row(i) *= -1;
+  }
+}
+
 int select_components(const Eigen::VectorXd& variances, Eigen::Index samples, const PcaOptions& options) {
   const double total = variances.sum();
   if (variances.size() == 0 || !(total > 0)) return 0;
@@ -53,11 +61,7 @@ PcaModel fit_pca(const Eigen::MatrixXd& X, const PcaOptions& options) {
 
   const Eigen::Index r = select_components(all, n, options);
   m.components = svd.matrixV().leftCols(r).transpose();
-  for (Eigen::Index i = 0; i < r; ++i) {
-    Eigen::Index arg;
-    m.components.row(i).cwiseAbs().maxCoeff(&arg);
-    if (m.components(i, arg) < 0) m.components.row(i) *= -1;
-  }
+  fix_component_signs(m.components);
   m.variance = all.head(r);
   m.variance_ratio = m.variance / m.total_variance;
   return m;

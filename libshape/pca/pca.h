@@ -27,6 +27,10 @@ struct PcaModel {
 // total) from `samples` rows: the rule described at fit_pca.
 int select_components(const Eigen::VectorXd& variances, Eigen::Index samples, const PcaOptions& options);
 
+// fit_pca's sign convention, applied in place to components (r × d, one per row): each row is negated where
+// its entry of largest magnitude is negative, so that equal subspaces give equal components.
+void fix_component_signs(Eigen::MatrixXd& components);
+
 // Fits mean and basis to the n rows of X. r = the fewest components reaching options.explained_variance,
 // capped by options.max_components and n − 1, and never a direction of (numerically) zero variance. Each
 // component's sign makes its largest-magnitude entry positive, so the basis is reproducible.

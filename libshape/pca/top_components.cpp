@@ -25,7 +25,8 @@ Eigen::MatrixXd orthonormalize(const Eigen::MatrixXd& A) {
 PcaModel fit_pca_top(const Eigen::MatrixXd& X, int r, const TopPcaOptions& options, int* iterations) {
   if (X.rows() < 1 || X.cols() < 1) throw Error("PCA: no samples");
   if (!X.allFinite()) throw Error("PCA: the data has NaN or infinite entries");
-  if (r < 0) throw Error("PCA: the number of components must be non-negative (got " + std::to_string(r) + ")");
+  if (r < 0)
+    throw Error("PCA: the number of components must be non-negative (got " + std::to_string(r) + ")");
   if (options.block < r)
     throw Error("PCA: block " + std::to_string(options.block) + " is narrower than the " + std::to_string(r) +
                 " components asked for");
@@ -78,11 +79,7 @@ PcaModel fit_pca_top(const Eigen::MatrixXd& X, int r, const TopPcaOptions& optio
       all << ritz, std::max(0.0, m.total_variance - ritz.sum());
       const Eigen::Index k = select_components(all, n, dense);
       m.components = Q.leftCols(k).transpose();
-      for (Eigen::Index i = 0; i < k; ++i) {
-        Eigen::Index arg;
-        m.components.row(i).cwiseAbs().maxCoeff(&arg);
-        if (m.components(i, arg) < 0) m.components.row(i) *= -1;
-      }
+      fix_component_signs(m.components);
       m.variance = ritz.head(k);
       m.variance_ratio = m.variance / m.total_variance;
       return m;
