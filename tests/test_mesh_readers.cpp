@@ -287,6 +287,71 @@ TEST(ReadAssimp, GltfIsReadInAChildProcess) {
   EXPECT_EQ(m.V.row(1), Eigen::RowVector3d(1, 0, 0));
 }
 
+// How many faces of `m` have the corners `a`, `b`, `c` in this cyclic order (this orientation).
+int count_faces(const Mesh& m, const Eigen::RowVector3d& a, const Eigen::RowVector3d& b,
+                const Eigen::RowVector3d& c) {
+  const auto near = [&](int v, const Eigen::RowVector3d& p) { return (m.V.row(v) - p).norm() < 1e-5; };
+  int n = 0;
+  for (int f = 0; f < m.F.rows(); ++f)
+    for (int r = 0; r < 3; ++r)
+      n += near(m.F(f, r), a) && near(m.F(f, (r + 1) % 3), b) && near(m.F(f, (r + 2) % 3), c);
+  return n;
+}
+
+// A multi-node glTF: a parent that translates by (10, 0, 0) and scales by 2, and under it one triangle
+// mesh instanced three times, rotated 90 degrees about z, translated by (0, 0, 5), and mirrored in x; a
+// second mesh no node references. Each instance must land where the accumulated transform puts it, the
+// mirrored one with its winding reversed (so its normal stays +z), and the unreferenced mesh must not
+// appear.
+TEST(ReadAssimp, GltfNodeTransformsAreApplied) {
+  TempDir tmp;
+  write(tmp / "scene.gltf",
+        R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],
+"nodes":[{"translation":[10,0,0],"scale":[2,2,2],"children":[1,2,3]},
+ {"mesh":0,"rotation":[0,0,0.7071067811865476,0.7071067811865476]},
+ {"mesh":0,"translation":[0,0,5]},
+ {"mesh":0,"scale":[-1,1,1]}],
+"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]},{"primitives":[{"attributes":{"POSITION":0}}]}],
+"buffers":[{"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA","byteLength":36}],
+"bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":36}],
+"accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","max":[1,1,0],"min":[0,0,0]}]})");
+  const Mesh m = read(tmp / "scene.gltf");
+  ASSERT_EQ(m.F.rows(), 3);
+  ASSERT_EQ(m.V.rows(), 9);
+  using P = Eigen::RowVector3d;
+  // (0,0,0), (1,0,0), (0,1,0) under T(10,0,0) S(2) and each child's own transform. The rotated and the
+  // mirrored instance cover the same triangle, both facing +z.
+  EXPECT_EQ(count_faces(m, P(10, 0, 0), P(10, 2, 0), P(8, 0, 0)), 2) << m.V << "\n" << m.F;
+  EXPECT_EQ(count_faces(m, P(10, 0, 10), P(12, 0, 10), P(10, 2, 10)), 1) << m.V << "\n" << m.F;
+}
+
+// COLLADA states its up axis and unit; assimp puts their conversion into the root node, which the reader
+// applies: a triangle drawn in centimetres with z up, under a node translated 50 cm up, comes back in
+// metres with y up.
+TEST(ReadAssimp, ColladaUpAxisAndUnitAreApplied) {
+  TempDir tmp;
+  write(tmp / "zup.dae", R"(<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+<asset><unit name="centimeter" meter="0.01"/><up_axis>Z_UP</up_axis></asset>
+<library_geometries><geometry id="tri"><mesh>
+<source id="p"><float_array id="pa" count="9">0 0 0 100 0 0 0 0 100</float_array>
+<technique_common><accessor source="#pa" count="3" stride="3"><param name="X" type="float"/>
+<param name="Y" type="float"/><param name="Z" type="float"/></accessor></technique_common></source>
+<vertices id="v"><input semantic="POSITION" source="#p"/></vertices>
+<triangles count="1"><input semantic="VERTEX" source="#v" offset="0"/><p>0 1 2</p></triangles>
+</mesh></geometry></library_geometries>
+<library_visual_scenes><visual_scene id="s">
+<node id="n"><translate>0 0 50</translate><instance_geometry url="#tri"/></node>
+</visual_scene></library_visual_scenes>
+<scene><instance_visual_scene url="#s"/></scene>
+</COLLADA>
+)");
+  const Mesh m = read(tmp / "zup.dae");
+  ASSERT_EQ(m.F.rows(), 1);
+  using P = Eigen::RowVector3d;
+  EXPECT_EQ(count_faces(m, P(0, 0.5, 0), P(1, 0.5, 0), P(0, 1.5, 0)), 1) << m.V;
+}
+
 // The files that hung and aborted assimp (issue 18), given to assimp itself: the isolation turns the hang
 // into a time-out and the abort into an error, both naming the file, and the test process survives.
 TEST(ReadAssimp, HangAndAbortInsideAssimpBecomeErrors) {

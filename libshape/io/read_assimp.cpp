@@ -59,6 +59,49 @@ void write_all(int fd, const void* data, std::size_t n) {
   ::_exit(0);
 }
 
+// Appends the scene's triangles in the scene's frame: every node's meshes under the node's accumulated
+// transform (root to node), so a multi-node scene (glTF wheels as child nodes, a shared mesh instanced by
+// several nodes, COLLADA's or FBX's axis conversion in the root node) comes back as a viewer shows it.
+// Meshes no node references are not part of the scene and are left out. A transform that mirrors
+// (negative determinant) reverses the triangles' winding, as glTF specifies, so outward faces stay outward.
+// The walk is iterative: a deep node chain in a malformed file must not overflow the child's stack.
+void collect_scene(const aiScene& scene, int fd, std::vector<double>& xyz, std::vector<std::int32_t>& tri) {
+  std::vector<std::pair<const aiNode*, aiMatrix4x4>> stack{
+      {scene.mRootNode, scene.mRootNode->mTransformation}};
+  while (!stack.empty()) {
+    const aiNode* node = stack.back().first;
+    const aiMatrix4x4 M = stack.back().second;
+    stack.pop_back();
+    const bool mirrored = M.Determinant() < 0;
+    for (unsigned k = 0; k < node->mNumMeshes; ++k) {
+      if (node->mMeshes[k] >= scene.mNumMeshes) send_error(fd, "assimp returned a mesh index out of range");
+      const aiMesh* mesh = scene.mMeshes[node->mMeshes[k]];
+      if (!(mesh->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
+      const std::size_t base = xyz.size() / 3;
+      for (unsigned i = 0; i < mesh->mNumVertices; ++i) {
+        const aiVector3D p = M * mesh->mVertices[i];
+        xyz.push_back(p.x);
+        xyz.push_back(p.y);
+        xyz.push_back(p.z);
+      }
+      for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
+        const aiFace& face = mesh->mFaces[f];
+        if (face.mNumIndices != 3) continue;
+        for (int c = 0; c < 3; ++c) {
+          const unsigned corner = face.mIndices[mirrored ? 2 - c : c];
+          const std::size_t idx = base + corner;
+          if (corner >= mesh->mNumVertices || idx > 0x7fffffff)
+            send_error(fd, "assimp returned a face index out of range");
+          tri.push_back(static_cast<std::int32_t>(idx));
+        }
+      }
+    }
+    // Children in reverse, so they are visited (and their vertices written) in the file's order.
+    for (unsigned c = node->mNumChildren; c-- > 0;)
+      stack.emplace_back(node->mChildren[c], M * node->mChildren[c]->mTransformation);
+  }
+}
+
 [[noreturn]] void child_import(const std::string& file, int fd) {
   try {
     Assimp::Importer importer;
@@ -69,26 +112,7 @@ void write_all(int fd, const void* data, std::size_t n) {
       send_error(fd, std::string("cannot be read as a mesh (") + importer.GetErrorString() + ")");
     std::vector<double> xyz;
     std::vector<std::int32_t> tri;
-    for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
-      const aiMesh* mesh = scene->mMeshes[m];
-      if (!(mesh->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
-      const std::size_t base = xyz.size() / 3;
-      for (unsigned i = 0; i < mesh->mNumVertices; ++i) {
-        xyz.push_back(mesh->mVertices[i].x);
-        xyz.push_back(mesh->mVertices[i].y);
-        xyz.push_back(mesh->mVertices[i].z);
-      }
-      for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
-        const aiFace& face = mesh->mFaces[f];
-        if (face.mNumIndices != 3) continue;
-        for (int c = 0; c < 3; ++c) {
-          const std::size_t idx = base + face.mIndices[c];
-          if (face.mIndices[c] >= mesh->mNumVertices || idx > 0x7fffffff)
-            send_error(fd, "assimp returned a face index out of range");
-          tri.push_back(static_cast<std::int32_t>(idx));
-        }
-      }
-    }
+    collect_scene(*scene, fd, xyz, tri);
     const std::uint64_t counts[2] = {xyz.size() / 3, tri.size() / 3};
     write_all(fd, "M", 1);
     write_all(fd, counts, sizeof counts);

@@ -53,10 +53,14 @@ struct AssimpLimits {
                                                         // under AddressSanitizer)
 };
 
-// Reads a file with assimp, all triangle meshes of the scene merged. The import runs in a forked child
-// process under `limits` and returns its triangles over a pipe, so a hang, abort or crash inside assimp
-// is an error, not ours. Also throws shape::Error naming the file when the import exceeds a limit, crashes
-// (the signal is named) or cannot be started.
+// Reads a file with assimp: the triangles of every mesh the scene's node tree references, each under its
+// node's accumulated transform (root to node), merged; a mesh instanced by several nodes appears once per
+// node, a mesh no node references not at all, and a mirroring transform reverses its triangles' winding.
+// Coordinates are thus in the scene's frame as a viewer shows it (glTF as written; COLLADA after assimp's
+// conversion of its stated up axis and unit to +y up and metres, which it puts into the root node). The
+// import runs in a forked child process under `limits` and returns its triangles over a pipe, so a hang,
+// abort or crash inside assimp is an error, not ours. Also throws shape::Error naming the file when the
+// import exceeds a limit, crashes (the signal is named) or cannot be started.
 void read_with_assimp(const std::filesystem::path& path, Eigen::MatrixXd& V, Eigen::MatrixXi& F,
                       const AssimpLimits& limits = {});
 
