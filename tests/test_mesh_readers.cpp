@@ -325,6 +325,24 @@ TEST(ReadAssimp, GltfNodeTransformsAreApplied) {
   EXPECT_EQ(count_faces(m, P(10, 0, 10), P(12, 0, 10), P(10, 2, 10)), 1) << m.V << "\n" << m.F;
 }
 
+// A glTF whose buffer is a separate .bin, read through a symbolic link from another folder (as a CAD folder of
+// links to the published files is): the .bin is found beside the file the link points to.
+TEST(ReadAssimp, GltfThroughASymbolicLinkFindsItsBuffer) {
+  TempDir tmp;
+  fs::create_directories(tmp / "published");
+  fs::create_directories(tmp / "cad");
+  write(tmp / "published" / "tri.bin", raw<float>({0, 0, 0, 1, 0, 0, 0, 1, 0}));
+  write(tmp / "published" / "tri.gltf",
+        R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],
+"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],
+"buffers":[{"uri":"tri.bin","byteLength":36}],"bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":36}],
+"accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","max":[1,1,0],"min":[0,0,0]}]})");
+  fs::create_symlink(tmp / "published" / "tri.gltf", tmp / "cad" / "car.gltf");
+  const Mesh m = read(tmp / "cad" / "car.gltf");
+  ASSERT_EQ(m.F.rows(), 1);
+  EXPECT_EQ(m.V.row(2), Eigen::RowVector3d(0, 1, 0));
+}
+
 // COLLADA states its up axis and unit; assimp puts their conversion into the root node, which the reader
 // applies: a triangle drawn in centimetres with z up, under a node translated 50 cm up, comes back in
 // metres with y up.

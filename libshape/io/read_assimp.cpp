@@ -155,6 +155,11 @@ void read_with_assimp(const fs::path& path, Eigen::MatrixXd& V, Eigen::MatrixXi&
     if (fs::is_directory(path, ec)) throw Error(name + ": is a folder, not a file");
     if (!std::ifstream(path, std::ios::binary)) throw Error(name + ": cannot be opened for reading");
   }
+  // Through a symbolic link, assimp would look for the files a scene refers to (a glTF's .bin) beside the
+  // link; they lie beside the file it points to.
+  std::error_code ec;
+  const fs::path real = fs::canonical(path, ec);
+  const std::string import_path = ec ? file : real.string();
   int fds[2];
   if (::pipe2(fds, O_CLOEXEC) != 0)
     throw Error(name + ": cannot start the assimp import (pipe: " + std::strerror(errno) + ")");
@@ -178,7 +183,7 @@ void read_with_assimp(const fs::path& path, Eigen::MatrixXd& V, Eigen::MatrixXi&
     const rlimit no_core{0, 0};
     ::setrlimit(RLIMIT_CORE, &no_core);
     limit_memory(limits.memory_bytes);
-    child_import(file, fds[1]);
+    child_import(import_path, fds[1]);
   }
   ::close(fds[1]);
 
