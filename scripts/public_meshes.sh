@@ -77,7 +77,7 @@ for row in "${ROWS[@]}"; do
     echo "$name: shapekit deform failed (the table lists it as failed)" >&2
   fi
   "$CLI" info --json --no-interior "$src" >"$OUT/$name.info.json"
-  printf '%s\t%s\t%s\t%s\t%s\n' "$name" "$file" "$kind" "$opts" "$(cat "$OUT/$name.time")" >>"$OUT/rows.tsv"
+  printf '%s\t%s\t%s\t%s\t%s\n' "$name" "$file" "$kind" "$opts" "$(tail -n 1 "$OUT/$name.time")" >>"$OUT/rows.tsv"
 done
 "$CLI" template --out "$OUT/template.obj"
 "$CLI" eval --cad "$OUT/cad" --meshes "$OUT/meshes" --template "$OUT/template.obj" --threads 1 \

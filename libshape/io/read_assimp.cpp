@@ -61,7 +61,7 @@ void write_all(int fd, const void* data, std::size_t n) {
 
 // Appends the scene's triangles in the scene's frame: every node's meshes under the node's accumulated
 // transform (root to node), so a multi-node scene (glTF wheels as child nodes, a shared mesh instanced by
-// several nodes, COLLADA's or FBX's axis conversion in the root node) comes back as a viewer shows it.
+// several nodes, COLLADA's axis and unit conversion in the root node) comes back as a viewer shows it.
 // Meshes no node references are not part of the scene and are left out. A transform that mirrors
 // (negative determinant) reverses the triangles' winding, as glTF specifies, so outward faces stay outward.
 // The walk is iterative: a deep node chain in a malformed file must not overflow the child's stack.
@@ -74,7 +74,8 @@ void collect_scene(const aiScene& scene, int fd, std::vector<double>& xyz, std::
     stack.pop_back();
     const bool mirrored = M.Determinant() < 0;
     for (unsigned k = 0; k < node->mNumMeshes; ++k) {
-      if (node->mMeshes[k] >= scene.mNumMeshes) send_error(fd, "assimp returned a mesh index out of range");
+      if (node->mMeshes[k] >= scene.mNumMeshes)
+        send_error(fd, "assimp returned a mesh index out of range");
       const aiMesh* mesh = scene.mMeshes[node->mMeshes[k]];
       if (!(mesh->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
       const std::size_t base = xyz.size() / 3;
