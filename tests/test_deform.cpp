@@ -12,6 +12,8 @@
 #include "libshape/deform/deform_objective.h"
 #include "libshape/deform/deform_to_template.h"
 #include "libshape/deform/mesh_regularizers.h"
+#include "libshape/deform/orientation_barrier.h"
+#include "libshape/eval/mesh_quality.h"
 #include "libshape/deform/shrink_wrap.h"
 #include "libshape/deform/surface_attraction.h"
 #include "libshape/deform/vertex_parametrization.h"
@@ -69,6 +71,50 @@ TEST(MeshRegularizers, GradientsMatchFiniteDifferences) {
   shape::make_spherified_cube(15, V, F);
   const shape::MeshRegularizers fine(static_cast<int>(V.rows()), F);
   EXPECT_LT(fine.accumulate_flatten(V) / 4050.0, 1e-3);
+}
+
+TEST(OrientationBarrier, GradientMatchesFiniteDifferencesAndDescentUnfoldsFaces) {
+  Eigen::MatrixXd T;
+  Eigen::MatrixXi F;
+  shape::make_spherified_cube(3, T, F);
+  // Jittered, and neighbours swapped: faces between them point against the template's.
+  Eigen::MatrixXd V = T;
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0, 0.08);
+  for (int i = 0; i < V.rows(); ++i)
+    for (int k = 0; k < 3; ++k) V(i, k) += noise(rng);
+  for (int f = 0; f < F.rows(); f += 97) V.row(F(f, 0)).swap(V.row(F(f, 1)));  // neighbours swapped
+  const int flipped = shape::count_flipped_faces(T, V, F);
+  ASSERT_GT(flipped, 3);
+  const shape::OrientationBarrier barrier(T, F, 0.1, 1e-6);
+  EXPECT_EQ(barrier.accumulate(T), 0.0);  // the template itself: every cosine is 1
+  Eigen::MatrixXd g = Eigen::MatrixXd::Zero(V.rows(), 3);
+  const double loss = barrier.accumulate(V, 2.0, &g);
+  EXPECT_GT(loss, 0.0);
+  const Eigen::MatrixXd fd =
+      shape::test::central_differences(V, [&](const Eigen::MatrixXd& X) { return 2.0 * barrier.accumulate(X); });
+  ASSERT_GT(fd.norm(), 1e-6);
+  EXPECT_LT((g - fd).norm() / fd.norm(), 1e-5);
+  // The gradient is added to what grad holds.
+  Eigen::MatrixXd g2 = Eigen::MatrixXd::Ones(V.rows(), 3);
+  barrier.accumulate(V, 2.0, &g2);
+  EXPECT_LT((g2 - g - Eigen::MatrixXd::Ones(V.rows(), 3)).norm(), 1e-12);
+  // Descent on the barrier alone turns every face the template's way.
+  Eigen::MatrixXd X = V;
+  for (int it = 0; it < 3000 && barrier.accumulate(X) > 0; ++it) {
+    Eigen::MatrixXd step = Eigen::MatrixXd::Zero(X.rows(), 3);
+    barrier.accumulate(X, 1.0, &step);
+    X -= 1e-3 * step;
+  }
+  EXPECT_EQ(shape::count_flipped_faces(T, X, F), 0) << "from " << flipped;
+  EXPECT_THROW(shape::OrientationBarrier(T, F, 1.0, 1e-6), shape::Error);
+  EXPECT_THROW(shape::OrientationBarrier(T, F, 0.1, 0.0), shape::Error);
+  Eigen::MatrixXi bad = F;
+  bad(0, 0) = static_cast<int>(T.rows());
+  EXPECT_THROW(shape::OrientationBarrier(T, bad, 0.1, 1e-6), shape::Error);
+  Eigen::MatrixXd flat = T;
+  flat.row(F(0, 1)) = flat.row(F(0, 0));
+  EXPECT_THROW(shape::OrientationBarrier(flat, F, 0.1, 1e-6), shape::Error);
 }
 
 TEST(VertexParametrization, ChainRuleMatchesFiniteDifferences) {
@@ -158,12 +204,12 @@ TEST(DeformObjective, GradientMatchesFiniteDifferences) {
   Eigen::MatrixXi BF, TF;
   box({0.25, 0.15, 0.35}, B, BF);
   shape::make_spherified_cube(2, T, TF);
+  const Eigen::MatrixXd S = T;  // the orientation barrier's reference: the faces before the jitter
   std::mt19937 rng(4);
   std::uniform_real_distribution<double> jitter(0.45, 0.55);
   for (int i = 0; i < T.rows(); ++i) T.row(i) *= jitter(rng) / T.row(i).norm();
-  const shape::DeformObjectiveWeights w{0.05, 0.01, 0.5, 0.01};
-  shape::DeformObjective obj(B, BF, TF, static_cast<int>(T.rows()), shape::sphere_cameras(3, 2.732, 15.0), w,
-                             {});
+  const shape::DeformObjectiveWeights w{0.05, 0.01, 0.5, 0.01, 0.2, 0.999};
+  shape::DeformObjective obj(B, BF, S, TF, shape::sphere_cameras(3, 2.732, 15.0), w, {});
   Eigen::MatrixXd g;
   EXPECT_THROW(obj.evaluate(T, {0}, g), shape::Error);  // before set_stage
   obj.set_stage(32, 2e-3, 1e-4);
@@ -171,7 +217,10 @@ TEST(DeformObjective, GradientMatchesFiniteDifferences) {
   const shape::DeformLoss L = obj.evaluate(T, views, g);
   EXPECT_GT(L.iou, 0.01);
   EXPECT_GT(L.surface, 0.0);
-  EXPECT_NEAR(L.total, L.iou + w.laplacian * L.laplacian + w.flatten * L.flatten + w.surface * L.surface,
+  EXPECT_GT(L.orientation, 0.0);  // margin 0.999: the jittered faces lean enough to be penalized
+  EXPECT_NEAR(L.total,
+              L.iou + w.laplacian * L.laplacian + w.flatten * L.flatten + w.surface * L.surface +
+                  w.orientation * L.orientation,
               1e-15);
   Eigen::MatrixXd scratch;
   const Eigen::MatrixXd fd = shape::test::central_differences(
@@ -185,10 +234,10 @@ TEST(DeformObjective, GradientMatchesFiniteDifferences) {
   EXPECT_THROW(obj.evaluate(T, {3}, g), shape::Error);
   EXPECT_THROW(obj.evaluate(T.topRows(5), {0}, g), shape::Error);
   EXPECT_THROW(obj.set_stage(0, 1e-4, 1e-4), shape::Error);
-  EXPECT_THROW(shape::DeformObjective(B, BF, TF, static_cast<int>(T.rows()), {}, w, {}), shape::Error);
+  EXPECT_THROW(shape::DeformObjective(B, BF, T, TF, {}, w, {}), shape::Error);
   auto bad = w;
   bad.flatten = -1;
-  EXPECT_THROW(shape::DeformObjective(B, BF, TF, static_cast<int>(T.rows()),
+  EXPECT_THROW(shape::DeformObjective(B, BF, T, TF,
                                       shape::sphere_cameras(3, 2.732, 15.0), bad, {}),
                shape::Error);
 }
@@ -273,6 +322,54 @@ TEST(DeformToTemplate, FitsABoxAndKeepsTheTopology) {
   // A few thin spikes at the box's edges survive the short schedule (27 of 1352 measured): sub-pixel at 64².
   EXPECT_LT(outside, r.V.rows() / 20) << outside << " vertices outside the grown box";
   EXPECT_TRUE((reach > 0.95).all()) << reach.transpose();
+}
+
+// A body on four block wheels, y up: the wheels' inner sides face the car's centre, away from the
+// template's sides whose vertices cover them, so an unguarded conversion folds there.
+void block_car(Eigen::MatrixXd& V, Eigen::MatrixXi& F) {
+  Eigen::MatrixXd B;
+  Eigen::MatrixXi BF;
+  V.resize(0, 3);
+  F.resize(0, 3);
+  const auto add = [&](const Eigen::Vector3d& half, const Eigen::Vector3d& at) {
+    box(half, B, BF);
+    const Eigen::Index n = V.rows(), m = F.rows();
+    V.conservativeResize(n + B.rows(), 3);
+    F.conservativeResize(m + BF.rows(), 3);
+    V.bottomRows(B.rows()) = B.rowwise() + at.transpose();
+    F.bottomRows(BF.rows()) = BF.array() + static_cast<int>(n);
+  };
+  add({0.8, 0.3, 2.0}, {0, 0.6, 0});
+  for (double x : {-0.8, 0.8})
+    for (double z : {-1.4, 1.4}) add({0.15, 0.225, 0.35}, {x, 0.225, z});
+}
+
+TEST(DeformToTemplate, OrientationBarrierAndRepairLeaveNoFlippedFace) {
+  Eigen::MatrixXd V, T;
+  Eigen::MatrixXi F, TF;
+  block_car(V, F);
+  shape::load_template("", T, TF);
+  auto o = short_options();
+  o.orientation_weight = 0;
+  o.orientation_repair_rounds = 0;
+  const auto folded = shape::deform_to_template(V, F, T, TF, o);
+  const int flipped = shape::count_flipped_faces(T, folded.V, TF);
+  ASSERT_GT(flipped, 5) << "the block car no longer folds without the barrier: the test shows nothing";
+  EXPECT_EQ(folded.flipped_before_repair, flipped);
+  EXPECT_EQ(folded.repair_steps, 0);
+  // The final repair alone: more steps until nothing is flipped.
+  o.orientation_repair_rounds = 3;
+  const auto repaired = shape::deform_to_template(V, F, T, TF, o);
+  EXPECT_EQ(repaired.flipped_before_repair, flipped);
+  EXPECT_GT(repaired.repair_steps, 0);
+  EXPECT_EQ(repaired.iterations, folded.iterations + repaired.repair_steps);
+  EXPECT_EQ(shape::count_flipped_faces(T, repaired.V, TF), 0);
+  EXPECT_GT(repaired.train_iou, folded.train_iou - 0.01);
+  // The default barrier during the stages.
+  const auto guarded = shape::deform_to_template(V, F, T, TF, short_options());
+  EXPECT_EQ(shape::count_flipped_faces(T, guarded.V, TF), 0);
+  EXPECT_LT(guarded.flipped_before_repair, flipped);
+  EXPECT_GT(guarded.train_iou, folded.train_iou - 0.01);
 }
 
 TEST(DeformToTemplate, IsDeterministic) {

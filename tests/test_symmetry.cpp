@@ -208,8 +208,8 @@ TEST(DeformObjective, HalfTheViewsGiveTheFullLossAndGradientOnASymmetricMesh) {
     const Eigen::MatrixXd V = symmetric_shape(T, mm.vertex, 7);
     const auto cams = shape::mirror_paired_sphere_cameras(8, 2.732, 15.0);
     const shape::DeformObjectiveWeights w{0.03, 0.0003, 0.5, 0.002};
-    shape::DeformObjective full(B, BF, TF, static_cast<int>(T.rows()), cams, w, {});
-    shape::DeformObjective half(B, BF, TF, static_cast<int>(T.rows()), cams, w, {});
+    shape::DeformObjective full(B, BF, T, TF, cams, w, {});
+    shape::DeformObjective half(B, BF, T, TF, cams, w, {});
     half.set_mirror_partners(shape::mirror_camera_partners(cams));
     EXPECT_EQ(half.stands_for(0), 2);
     EXPECT_EQ(full.stands_for(0), 1);
@@ -251,7 +251,7 @@ TEST(DeformObjective, SymmetrizedGradientMatchesFiniteDifferences) {
   ASSERT_TRUE(mm.symmetric());
   const auto cams = shape::mirror_paired_sphere_cameras(5, 2.732, 15.0);  // 2 pairs and one on the plane
   const shape::DeformObjectiveWeights w{0.05, 0.01, 0.5, 0.01};
-  shape::DeformObjective obj(B, BF, TF, static_cast<int>(T.rows()), cams, w, {});
+  shape::DeformObjective obj(B, BF, T, TF, cams, w, {});
   obj.set_mirror_partners(shape::mirror_camera_partners(cams));
   obj.set_stage(32, 2e-3, 1e-4);
   Eigen::MatrixXd V0 = T * 0.4;
@@ -335,8 +335,9 @@ TEST(DeformToTemplate, SymmetricConversionIsExactlyMirrorSymmetric) {
 }
 
 // `--no-symmetry` gives what the converter gave before symmetric conversion existed: the vertex sum of a
-// short conversion of the lopsided box as shapekit 6809297 (main before this change) wrote it, and the
-// option recorded in the sidecar either way.
+// short conversion of the lopsided box as shapekit 6809297 (main before this change) wrote it (with the
+// orientation barrier and repair, which came later, turned off), and the option recorded in the sidecar
+// either way.
 TEST(DeformCli, NoSymmetryGivesTheOldResultAndTheSettingIsRecorded) {
   shape::test::TempDir dir("symmetry");
   Eigen::MatrixXd B;
@@ -345,7 +346,8 @@ TEST(DeformCli, NoSymmetryGivesTheOldResultAndTheSettingIsRecorded) {
   shape::write_obj(dir / "box.obj", B, BF);
   const std::string common = "deform --cad '" + (dir / "box.obj").string() +
                              "' --schedule 32:1e-4:30,64:2.5e-5:20 --views 16 --views-per-iter 6 --threads 1";
-  const auto old = shape::test::run_cli(common + " --no-symmetry --out '" + (dir / "off").string() + "'");
+  const auto old = shape::test::run_cli(common + " --no-symmetry --orientation-weight 0 --orientation-repair-rounds 0 --out '" +
+                                        (dir / "off").string() + "'");
   ASSERT_EQ(old.status, 0) << old.output;
   const auto sym = shape::test::run_cli(common + " --out '" + (dir / "on").string() + "'");
   ASSERT_EQ(sym.status, 0) << sym.output;

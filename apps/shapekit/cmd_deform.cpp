@@ -36,8 +36,8 @@ namespace {
 struct Options {
   std::vector<std::string> cad;
   std::string out, templ, schedule = "default", init, cameras;
-  int views = 0, res = 0, iters = 0, threads = 2, views_per_iteration = -1;
-  double surface_weight = -1, repeat_below_iou = -1;
+  int views = 0, res = 0, iters = 0, threads = 2, views_per_iteration = -1, orientation_repair_rounds = -1;
+  double surface_weight = -1, repeat_below_iou = -1, orientation_weight = -1;
   unsigned seed = 0;
   bool reference = false, no_symmetry = false;
   shape::PrepareOptions prepare;
@@ -50,6 +50,8 @@ shape::DeformOptions make_options(const Options& o) {
   if (o.views_per_iteration >= 0) d.views_per_iteration = o.views_per_iteration;
   d.seed = o.seed;
   if (o.surface_weight >= 0) d.surface_weight = o.surface_weight;
+  if (o.orientation_weight >= 0) d.orientation_weight = o.orientation_weight;
+  if (o.orientation_repair_rounds >= 0) d.orientation_repair_rounds = o.orientation_repair_rounds;
   if (o.repeat_below_iou >= 0) d.repeat_below_iou = o.repeat_below_iou;
   std::string cameras = o.cameras;
   if (cameras.empty() && o.reference) {
@@ -118,6 +120,13 @@ shapekit::Command cmd(
       app.add_option("--surface-weight", o->surface_weight,
                      "weight of the 3D term towards the CAD's outer surface (0: silhouettes only)")
           ->check(shapekit::finite_range(0.0, 1e6));
+      app.add_option("--orientation-weight", o->orientation_weight,
+                     "weight of the barrier keeping faces turned as on the template (0: off; default 0.01)")
+          ->check(shapekit::finite_range(0.0, 1e6));
+      app.add_option("--orientation-repair-rounds", o->orientation_repair_rounds,
+                     "rounds of extra steps, the barrier ×10 each, while faces are flipped against the "
+                     "template after the stages (0: no repair; default 3)")
+          ->check(shapekit::int_range(0, 100));
       app.add_option("--schedule", o->schedule,
                      "quick, default, reference, or stages RES:SIGMA:ITERS[,...] on the default options");
       app.add_option("--repeat-below-iou", o->repeat_below_iou,

@@ -31,7 +31,7 @@ std::vector<double> flip_left_right(const std::vector<double>& image, int res) {
 namespace {
 
 const DeformObjectiveWeights& checked(const DeformObjectiveWeights& w) {
-  for (double x : {w.laplacian, w.flatten, w.surface})
+  for (double x : {w.laplacian, w.flatten, w.surface, w.orientation})
     if (!(x >= 0 && std::isfinite(x))) throw Error("deform objective: loss weights must be finite and ≥ 0");
   return w;
 }
@@ -39,18 +39,26 @@ const DeformObjectiveWeights& checked(const DeformObjectiveWeights& w) {
 }  // namespace
 
 DeformObjective::DeformObjective(const Eigen::MatrixXd& cadV, const Eigen::MatrixXi& cadF,
-                                 const Eigen::MatrixXi& templF, int n, std::vector<Camera> cameras,
-                                 const DeformObjectiveWeights& weights,
+                                 const Eigen::MatrixXd& templV, const Eigen::MatrixXi& templF,
+                                 std::vector<Camera> cameras, const DeformObjectiveWeights& weights,
                                  const std::vector<bool>& surface_faces)
     : cadV_(cadV),
       cadF_(cadF),
       F_(templF),
-      n_(n),
+      n_(static_cast<int>(templV.rows())),
       cameras_(std::move(cameras)),
       w_(checked(weights)),
-      reg_(n, templF) {
+      reg_(n_, templF),
+      // ε: a millionth of the normalized CAD's squared size (longest side 1 there), far below any face the
+      // template's 2700 faces make of it, so the barrier's cosine is exact but for collapsing faces.
+      orientation_(templV, templF, w_.orientation_margin, 1e-6) {
   if (cameras_.empty()) throw Error("deform objective: need at least one camera");
   if (w_.surface > 0) surface_.emplace(cadV, cadF, surface_faces, w_.surface_epsilon);
+}
+
+void DeformObjective::set_orientation_weight(double w) {
+  if (!(w >= 0 && std::isfinite(w))) throw Error("deform objective: loss weights must be finite and ≥ 0");
+  w_.orientation = w;
 }
 
 void DeformObjective::set_stage(int resolution, double sigma, double cull_eps) {
@@ -118,7 +126,9 @@ DeformLoss DeformObjective::evaluate(const Eigen::MatrixXd& V, const std::vector
   L.laplacian = reg_.accumulate_laplacian(V, w_.laplacian, &dE_dV);
   L.flatten = reg_.accumulate_flatten(V, w_.flatten, &dE_dV);
   if (surface_) L.surface = surface_->accumulate(V, w_.surface, &dE_dV);
-  L.total = L.iou + w_.laplacian * L.laplacian + w_.flatten * L.flatten + w_.surface * L.surface;
+  if (w_.orientation > 0) L.orientation = orientation_.accumulate(V, w_.orientation, &dE_dV);
+  L.total = L.iou + w_.laplacian * L.laplacian + w_.flatten * L.flatten + w_.surface * L.surface +
+            w_.orientation * L.orientation;
   return L;
 }
 

@@ -1,8 +1,9 @@
 #pragma once
 // The objective the conversion minimizes, one value and gradient per step:
 //   E(V) = mean over the step's views of (1 − IoU(soft silhouette of (V, F), CAD's hard silhouette))
-//        + w_lap · Laplacian(V) + w_flat · flatten(V) + w_surf · (3D term)(V)
-// (render/soft_rasterize.h, render/neg_iou_loss.h, deform/mesh_regularizers.h, deform/surface_attraction.h).
+//        + w_lap · Laplacian(V) + w_flat · flatten(V) + w_surf · (3D term)(V) + w_or · orientation(V)
+// (render/soft_rasterize.h, render/neg_iou_loss.h, deform/mesh_regularizers.h, deform/surface_attraction.h,
+// deform/orientation_barrier.h).
 // The CAD's silhouettes (the targets) are rendered once per stage by set_stage(); buffers are reused
 // across calls, so evaluate() is not const. Views are rendered in parallel with OpenMP unless called inside
 // a parallel region; per-view gradients are summed in the given view order, so the result does not depend
@@ -13,6 +14,7 @@
 #include <Eigen/Core>
 
 #include "libshape/deform/mesh_regularizers.h"
+#include "libshape/deform/orientation_barrier.h"
 #include "libshape/deform/surface_attraction.h"
 #include "libshape/render/camera.h"
 #include "libshape/render/soft_rasterize.h"
@@ -23,23 +25,26 @@ struct DeformObjectiveWeights {
   double laplacian = 0.03, flatten = 0.0003;
   double surface = 1.0;            // 0: no 3D term
   double surface_epsilon = 0.002;  // the 3D term's ε, units of the CAD
+  double orientation = 0;           // 0: no orientation barrier
+  double orientation_margin = 0.1;  // the barrier's margin m (cosine between deformed and template normal)
 };
 
 struct DeformLoss {
-  double iou = 0, laplacian = 0, flatten = 0, surface = 0;  // unweighted terms
+  double iou = 0, laplacian = 0, flatten = 0, surface = 0, orientation = 0;  // unweighted terms
   double total = 0;                                         // the weighted sum E
 };
 
 class DeformObjective {
  public:
-  // cadV (m×3), cadF (k×3): the CAD, already in the frame of the cameras; templF: the template's faces
-  // (closed, consistently oriented manifold) on n vertices; cameras: the training views (≥ 1).
-  // surface_faces: the CAD faces the 3D term attracts to (all when empty; unused when weights.surface = 0).
-  // Throws shape::Error when cameras is empty, a weight is negative or not finite, or as MeshRegularizers
-  // and SurfaceAttraction do.
-  DeformObjective(const Eigen::MatrixXd& cadV, const Eigen::MatrixXi& cadF, const Eigen::MatrixXi& templF,
-                  int n, std::vector<Camera> cameras, const DeformObjectiveWeights& weights,
-                  const std::vector<bool>& surface_faces);
+  // cadV (m×3), cadF (k×3): the CAD, already in the frame of the cameras; templV (n×3), templF: the
+  // template (closed, consistently oriented manifold; its face normals are the orientation barrier's
+  // reference); cameras: the training views (≥ 1). surface_faces: the CAD faces the 3D term attracts to
+  // (all when empty; unused when weights.surface = 0).
+  // Throws shape::Error when cameras is empty, a weight is negative or not finite, or as MeshRegularizers,
+  // SurfaceAttraction and OrientationBarrier do.
+  DeformObjective(const Eigen::MatrixXd& cadV, const Eigen::MatrixXi& cadF, const Eigen::MatrixXd& templV,
+                  const Eigen::MatrixXi& templF, std::vector<Camera> cameras,
+                  const DeformObjectiveWeights& weights, const std::vector<bool>& surface_faces);
 
   // Renders the CAD's hard silhouette in every view at resolution² and sets the soft rasterizer's σ and
   // culling ε for the following evaluate() calls. Throws shape::Error when resolution < 1, sigma ≤ 0 or
@@ -50,6 +55,10 @@ class DeformObjective {
   // (indices, repeats allowed; the IoU term is their mean). Throws shape::Error before set_stage(), when V
   // is not n×3, `views` is empty or an index is out of range.
   DeformLoss evaluate(const Eigen::MatrixXd& V, const std::vector<int>& views, Eigen::MatrixXd& dE_dV);
+
+  // The orientation barrier's weight for the following evaluate() calls (the final repair raises it).
+  // Throws shape::Error when w is negative or not finite.
+  void set_orientation_weight(double w);
 
   const std::vector<Camera>& cameras() const { return cameras_; }
   // The current stage's target silhouette of view v (resolution², row-major, 1 inside).
@@ -80,6 +89,7 @@ class DeformObjective {
   DeformObjectiveWeights w_;
   MeshRegularizers reg_;
   std::optional<SurfaceAttraction> surface_;
+  OrientationBarrier orientation_;
   SoftRasterSettings raster_;
   std::vector<std::vector<double>> targets_;
   std::vector<int> partner_;                        // empty: no pairing

@@ -17,6 +17,7 @@
 #include "libshape/deform/camera_angles.h"
 #include "libshape/deform/deform_objective.h"
 #include "libshape/deform/vertex_parametrization.h"
+#include "libshape/eval/mesh_quality.h"
 #include "libshape/mesh/mesh_info.h"
 #include "libshape/mesh/outer_surface.h"
 #include "libshape/render/camera.h"
@@ -100,7 +101,7 @@ void validate_deform_options(const DeformOptions& o) {
                   std::to_string(s.sigma) + ", iterations " + std::to_string(s.iterations) + ")");
   if (!(o.lr > 0 && std::isfinite(o.lr)) || !(o.beta1 >= 0 && o.beta1 < 1) || !(o.beta2 >= 0 && o.beta2 < 1))
     throw Error("deform: bad Adam parameters");
-  for (double w : {o.laplacian_weight, o.flatten_weight, o.surface_weight})
+  for (double w : {o.laplacian_weight, o.flatten_weight, o.surface_weight, o.orientation_weight})
     if (!(w >= 0) || !std::isfinite(w)) throw Error("deform: loss weights must be finite and ≥ 0");
   if (!(o.camera_distance > 0) || !std::isfinite(o.camera_distance))
     throw Error("deform: camera_distance must be positive and finite");
@@ -111,6 +112,9 @@ void validate_deform_options(const DeformOptions& o) {
   if (o.surface_weight > 0 && (!(o.surface_epsilon > 0) || o.surface_views < 1 || o.surface_resolution < 4 ||
                                o.surface_resolution > 4096))
     throw Error("deform: bad surface term (epsilon must be > 0, views ≥ 1, resolution in [4, 4096])");
+  if (!(o.orientation_margin >= 0 && o.orientation_margin < 1) || o.orientation_repair_rounds < 0 ||
+      o.orientation_repair_steps < 0)
+    throw Error("deform: orientation_margin must be in [0, 1), the repair's rounds and steps ≥ 0");
   if (!(o.stage_end_lr > 0 && o.stage_end_lr <= 1)) throw Error("deform: stage_end_lr must be in (0, 1]");
   if (!(o.repeat_below_iou >= 0 && o.repeat_below_iou <= 1) || !(o.repeat_min_gain >= 0) ||
       !std::isfinite(o.repeat_min_gain) || o.max_stage_repeats < 0)
@@ -132,6 +136,8 @@ DeformOptions reference_deform_options() {
   o.stage_end_lr = 1.0;
   o.surface_weight = 0.0;
   o.repeat_below_iou = 0.0;  // SoftRas's fixed 2000 steps
+  o.orientation_weight = 0.0;
+  o.orientation_repair_rounds = 0;
   return o;
 }
 
@@ -150,7 +156,6 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
   r.scale = 1.0 / (hi - lo).maxCoeff();
   const Eigen::MatrixXd cadN = (cadV.rowwise() - r.center.transpose()) * r.scale;
   const Eigen::Vector3d half = 0.5 * (hi - lo) * r.scale;
-  const Eigen::Index n = templV.rows();
 
   Eigen::MatrixXd V0 = initial_shape(templV, half, o);
   std::vector<bool> surface_faces;
@@ -198,8 +203,9 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
           : std::max(1, static_cast<int>(std::lround(static_cast<double>(o.views_per_iteration) *
                                                      rendered.size() / cameras.size())));
   DeformObjective objective(
-      cadN, cadF, templF, static_cast<int>(n), std::move(cameras),
-      DeformObjectiveWeights{o.laplacian_weight, o.flatten_weight, o.surface_weight, o.surface_epsilon},
+      cadN, cadF, templV, templF, std::move(cameras),
+      DeformObjectiveWeights{o.laplacian_weight, o.flatten_weight, o.surface_weight, o.surface_epsilon,
+                             o.orientation_weight, o.orientation_margin},
       surface_faces);
   objective.set_mirror_partners(partner);
   ViewSampler sampler(static_cast<int>(rendered.size()), per_step, o.seed);
@@ -250,12 +256,33 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
       if (iou >= o.repeat_below_iou || !gaining || round >= o.max_stage_repeats) break;
     }
   }
+  par.forward(displace, centre, V);
+  r.flipped_before_repair = count_flipped_faces(templV, V, templF);
+  if (r.flipped_before_repair > 0 && o.orientation_repair_rounds > 0 && o.orientation_repair_steps > 0 &&
+      !o.stages.empty()) {
+    double weight = std::max(o.orientation_weight, 1e-3);
+    const double lr = o.lr * o.stage_end_lr;
+    for (int round = 0; round < o.orientation_repair_rounds; ++round) {
+      weight *= 10;
+      objective.set_orientation_weight(weight);
+      for (int it = 0; it < o.orientation_repair_steps; ++it) {
+        loss = objective.evaluate(V, next_views(), gradV);
+        if (!std::isfinite(loss.total) || !gradV.allFinite())
+          throw Error("deform: orientation repair diverged (loss " + std::to_string(loss.total) + ")");
+        par.backward(gradV, g_disp, g_c);
+        adam_d.step(displace, g_disp, lr);
+        adam_c.step(centre, g_c, lr);
+        par.forward(displace, centre, V);
+        ++r.iterations, ++r.repair_steps;
+      }
+      if (count_flipped_faces(templV, V, templF) == 0) break;
+    }
+  }
   r.iou_loss = loss.iou;
   r.laplacian_loss = loss.laplacian;
   r.flatten_loss = loss.flatten;
   r.surface_loss = loss.surface;
   r.total_loss = loss.total;
-  par.forward(displace, centre, V);
   if (!V.allFinite()) throw Error("deform: optimization produced non-finite vertices");
 
   const int res = o.stages.back().resolution;

@@ -70,6 +70,18 @@ struct DeformOptions {
   double surface_epsilon = 0.002;
   int surface_views = 100;
   int surface_resolution = 512;
+  // Orientation barrier (deform/orientation_barrier.h): faces kept turned the way the template's are, the
+  // penalty starting when the cosine between a face's normal and its template normal falls below the
+  // margin. It keeps the correspondence from folding (faces flipped against the template, counted by
+  // eval/mesh_quality.h), e.g. the side of a wheel facing the car's centre taken by vertices from the
+  // template's side. 0: off. 0.01 removes nearly all flipped faces at no measurable IoU cost; stronger
+  // weights during the stages cost IoU (docs/conversion.md). Faces still flipped after the stages are
+  // repaired: up to orientation_repair_rounds rounds of orientation_repair_steps more steps of the last
+  // stage at its final learning rate, the weight ×10 each round, until none is flipped. 0 rounds: no repair.
+  double orientation_weight = 0.01;
+  double orientation_margin = 0.1;
+  int orientation_repair_rounds = 3;
+  int orientation_repair_steps = 50;
   // Stages repeat while the silhouettes are far from converged: after a stage (or a repeat of it), when the
   // mean hard-silhouette IoU over the training views at its resolution is below repeat_below_iou and the
   // last round gained at least repeat_min_gain, the stage runs again (lr restarting), at most
@@ -120,6 +132,8 @@ struct DeformResult {
   // mirror camera pairs of the hard-silhouette IoU between one camera's target and its partner's flipped
   // (1 for a CAD symmetric about the plane; at the last stage's resolution); −1 when no pair was used.
   double cad_mirror_iou = -1;
+  int flipped_before_repair = 0;  // faces flipped against the template after the stages
+  int repair_steps = 0;           // Adam steps of the final orientation repair (part of `iterations`)
   double seconds = 0;             // wall time of the optimization
   double cpu_seconds = 0;         // CPU time of the calling thread (all of it when views run serially,
                                   // as inside a parallel loop over cars)
@@ -131,7 +145,8 @@ struct DeformResult {
 // (0, 90), view_phase not finite, cull_eps outside [0, 0.5), the 3D term on with ε not > 0, surface_views
 // < 1 or surface_resolution outside [4, 4096], stage_end_lr outside (0, 1], a camera angle not finite or at distance ≤ 0, repeat_below_iou outside
 // [0, 1], repeat_min_gain negative or not finite, max_stage_repeats < 0, init_fill outside (0, 1), or the
-// shrink wrap on with iterations < 0, step outside (0, 1] or relax outside [0, 1].
+// shrink wrap on with iterations < 0, step outside (0, 1] or relax outside [0, 1], orientation_margin
+// outside [0, 1), or orientation_repair_rounds or orientation_repair_steps < 0.
 // deform_to_template checks its options with it; callers that convert many cars check once up front.
 void validate_deform_options(const DeformOptions& options);
 

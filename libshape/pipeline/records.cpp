@@ -32,7 +32,7 @@ ConversionRecord make_conversion_record(const std::string& input, const std::str
   c.cpu_seconds = r.cpu_seconds;
   const MeshInfo info = mesh_info(r.V, r.F);
   c.quality = {r.train_iou, info.closed, info.genus, count_flipped_faces(templV, r.V, r.F),
-               count_self_intersections(r.V, r.F), r.cad_mirror_iou};
+               count_self_intersections(r.V, r.F), r.cad_mirror_iou, r.flipped_before_repair, r.repair_steps};
   return c;
 }
 

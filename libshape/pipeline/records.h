@@ -53,9 +53,11 @@ struct ConversionQuality {
   int flipped_faces = 0;      // against the template (eval/mesh_quality.h)
   int self_intersections = 0;
   double cad_mirror_iou = -1;  // DeformResult::cad_mirror_iou (−1: not a symmetric conversion)
+  int flipped_before_repair = 0;  // DeformResult::flipped_before_repair
+  int repair_steps = 0;           // DeformResult::repair_steps
 };
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ConversionQuality, train_iou, closed, genus, flipped_faces,
-                                   self_intersections, cad_mirror_iou)
+                                   self_intersections, cad_mirror_iou, flipped_before_repair, repair_steps)
 
 struct ConversionRecord {
   std::string input;           // the CAD file
