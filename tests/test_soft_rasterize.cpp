@@ -1,7 +1,10 @@
 // Soft rasterizer: analytic gradients against finite differences, saturation, culling, agreement with the
 // hard rasterizer, bad input.
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -226,3 +229,76 @@ TEST(SoftRasterize, RejectsBadInput) {
 }
 
 }  // namespace
+
+namespace {
+
+// The hard rasterizer's obvious form: every pixel of each face's bounding box tested.
+shape::FaceBuffer rasterize_whole_boxes(const Eigen::MatrixXd& P, const Eigen::MatrixXi& F, int w, int h) {
+  shape::FaceBuffer buf;
+  buf.width = w, buf.height = h;
+  buf.face.assign(static_cast<size_t>(w) * h, -1);
+  buf.depth.assign(static_cast<size_t>(w) * h, std::numeric_limits<float>::infinity());
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    const double x0 = P(F(f, 0), 0), y0 = P(F(f, 0), 1), z0 = P(F(f, 0), 2);
+    const double x1 = P(F(f, 1), 0), y1 = P(F(f, 1), 1), z1 = P(F(f, 1), 2);
+    const double x2 = P(F(f, 2), 0), y2 = P(F(f, 2), 1), z2 = P(F(f, 2), 2);
+    if (z0 <= 1e-6 || z1 <= 1e-6 || z2 <= 1e-6) continue;
+    const double area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0);
+    if (area == 0 || !std::isfinite(area)) continue;
+    const int xmin = std::max(0, static_cast<int>(std::floor(std::min({x0, x1, x2}) - 0.5)));
+    const int xmax = std::min(w - 1, static_cast<int>(std::ceil(std::max({x0, x1, x2}) - 0.5)));
+    const int ymin = std::max(0, static_cast<int>(std::floor(std::min({y0, y1, y2}) - 0.5)));
+    const int ymax = std::min(h - 1, static_cast<int>(std::ceil(std::max({y0, y1, y2}) - 0.5)));
+    for (int y = ymin; y <= ymax; ++y)
+      for (int x = xmin; x <= xmax; ++x) {
+        const double px = x + 0.5, py = y + 0.5;
+        const double w0 = ((x1 - px) * (y2 - py) - (x2 - px) * (y1 - py)) * (1.0 / area);
+        const double w1 = ((x2 - px) * (y0 - py) - (x0 - px) * (y2 - py)) * (1.0 / area);
+        const double w2 = 1.0 - w0 - w1;
+        if (w0 < 0 || w1 < 0 || w2 < 0) continue;
+        const float d = static_cast<float>(1.0 / (w0 / z0 + w1 / z1 + w2 / z2));
+        const size_t i = static_cast<size_t>(y) * w + x;
+        if (d < buf.depth[i]) buf.depth[i] = d, buf.face[i] = static_cast<int>(f);
+      }
+  }
+  return buf;
+}
+
+}  // namespace
+
+// The per-row span of rasterize_faces covers exactly the pixels the whole-box test covers: random
+// triangles of every size and shape, slivers with nearly horizontal or vertical edges, pixel-aligned
+// vertices, faces reaching far outside the image, both windings, into a reused buffer of another size.
+TEST(RasterizeFaces, RowSpansMatchTheWholeBoxReference) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-20.0, 84.0), z(0.5, 3.0), tiny(-1e-7, 1e-7);
+  std::uniform_int_distribution<int> kind(0, 5), grid(0, 64);
+  const int n = 3000;
+  Eigen::MatrixXd P(3 * n, 3);
+  Eigen::MatrixXi F(n, 3);
+  for (int f = 0; f < n; ++f) {
+    const int k = kind(rng);
+    for (int c = 0; c < 3; ++c) {
+      Eigen::RowVector3d p(u(rng), u(rng), z(rng));
+      if (k == 1) p.head<2>() << grid(rng), grid(rng);  // on pixel corners
+      if (k == 2 && c > 0) p.y() = P(3 * f, 1) + tiny(rng);  // a nearly horizontal sliver
+      if (k == 3 && c > 0) p.x() = P(3 * f, 0) + tiny(rng);  // a nearly vertical one
+      if (k == 4) p.head<2>() *= 1e5;  // far outside the image
+      if (k == 5 && c > 0) p.head<2>() = P.row(3 * f).head<2>() + 0.3 * (p.head<2>() - P.row(3 * f).head<2>()) / 20;
+      P.row(3 * f + c) = p;
+    }
+    F.row(f) << 3 * f, 3 * f + 1, 3 * f + 2;
+  }
+  shape::FaceBuffer buf;
+  shape::rasterize_faces(P, F, 100, 30, 1e-6, buf);  // a different size first: the buffer is reused
+  for (const auto& [w, h] : {std::pair{64, 64}, std::pair{61, 47}}) {
+    shape::rasterize_faces(P, F, w, h, 1e-6, buf);
+    const shape::FaceBuffer ref = rasterize_whole_boxes(P, F, w, h);
+    ASSERT_EQ(buf.width, w);
+    ASSERT_EQ(buf.height, h);
+    EXPECT_EQ(buf.face, ref.face) << w << "×" << h;
+    EXPECT_EQ(buf.depth, ref.depth) << w << "×" << h;
+    EXPECT_GT(ref.covered_count(), static_cast<size_t>(w * h / 2));  // a check with something in it
+    EXPECT_EQ(shape::rasterize_faces(P, F, w, h).face, ref.face);
+  }
+}

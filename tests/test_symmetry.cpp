@@ -14,6 +14,7 @@
 #include "libshape/deform/camera_angles.h"
 #include "libshape/deform/deform_objective.h"
 #include "libshape/deform/deform_to_template.h"
+#include "libshape/deform/surface_attraction.h"
 #include "libshape/deform/vertex_parametrization.h"
 #include "libshape/io/read_mesh.h"
 #include "libshape/io/write_mesh.h"
@@ -371,4 +372,49 @@ TEST(DeformCli, NoSymmetryGivesTheOldResultAndTheSettingIsRecorded) {
     ASSERT_EQ(run.status, 0) << run.output;
     EXPECT_EQ(read_json(out / "box.json")["parameters"]["views"], mode.empty() ? 64 : 32) << mode;
   }
+}
+
+// The 3D term with one nearest-point query per mirror pair: on a target symmetric about x = 0 and a
+// symmetric mesh it is the full term (same value, same gradient up to rounding) on either parity of call;
+// on a lopsided target it is not.
+TEST(SurfaceAttraction, HalfTheQueriesGiveTheFullTermOnASymmetricTarget) {
+  Eigen::MatrixXd T;
+  Eigen::MatrixXi TF;
+  shape::make_spherified_cube(15, T, TF);
+  const shape::MirrorMap mm = shape::mirror_map(T, TF);
+  ASSERT_TRUE(mm.symmetric());
+  const Eigen::MatrixXd X = symmetric_shape(T, mm.vertex, 3);
+  expect_exact_mirror(X, mm.vertex);
+  Eigen::MatrixXd L;
+  Eigen::MatrixXi LF;
+  lopsided_box(L, LF);
+  L *= 0.2;
+  const Eigen::MatrixXd B = L.topRows(8);  // the lopsided box's main box alone: symmetric about x = 0
+  const Eigen::MatrixXi BF = LF.topRows(12);
+  for (int lopsided = 0; lopsided < 2; ++lopsided) {
+    const Eigen::MatrixXd& V = lopsided ? L : B;
+    const Eigen::MatrixXi& F = lopsided ? LF : BF;
+    shape::SurfaceAttraction full(V, F, {}, 0.002), half(V, F, {}, 0.002);
+    half.set_mirror(mm.vertex);
+    for (int call = 0; call < 2; ++call) {  // both sides of the pairs in turn
+      Eigen::MatrixXd gf = Eigen::MatrixXd::Zero(X.rows(), 3), gh = gf;
+      const double ef = full.accumulate(X, 1.5, &gf), eh = half.accumulate(X, 1.5, &gh);
+      const double de = std::abs(eh - ef) / ef, dg = (gh - gf).norm() / gf.norm();
+      if (lopsided) {
+        EXPECT_GT(dg, 1e-2) << "call " << call;  // the block on one side is seen from one side only
+      } else {
+        EXPECT_LT(de, 1e-12) << "call " << call;
+        EXPECT_LT(dg, 1e-12) << "call " << call;
+        EXPECT_LT((gh - mirrored(gh, mm.vertex)).norm(), 1e-12 * gh.norm());
+      }
+    }
+  }
+  shape::SurfaceAttraction term(B, BF, {}, 0.002);
+  Eigen::VectorXi bad = mm.vertex;
+  bad(0) = 0;  // its partner still maps to it: not an involution
+  EXPECT_THROW(term.set_mirror(bad), shape::Error);
+  bad(0) = static_cast<int>(bad.size());
+  EXPECT_THROW(term.set_mirror(bad), shape::Error);
+  term.set_mirror(Eigen::VectorXi::LinSpaced(4, 0, 3));  // an involution, for 4 vertices, not X's
+  EXPECT_THROW(term.accumulate(X), shape::Error);
 }

@@ -36,10 +36,11 @@ namespace {
 struct Options {
   std::vector<std::string> cad;
   std::string out, templ, schedule = "default", init, cameras;
-  int views = 0, res = 0, iters = 0, threads = 2, views_per_iteration = -1;
+  int views = 0, res = 0, iters = 0, threads = 2, views_per_iteration = -1, surface_views = 0,
+      surface_res = 0;
   double surface_weight = -1, repeat_below_iou = -1;
   unsigned seed = 0;
-  bool reference = false, no_symmetry = false;
+  bool reference = false, no_symmetry = false, full_surface_queries = false;
   shape::PrepareOptions prepare;
 };
 
@@ -51,6 +52,9 @@ shape::DeformOptions make_options(const Options& o) {
   d.seed = o.seed;
   if (o.surface_weight >= 0) d.surface_weight = o.surface_weight;
   if (o.repeat_below_iou >= 0) d.repeat_below_iou = o.repeat_below_iou;
+  if (o.surface_views > 0) d.surface_views = o.surface_views;
+  if (o.surface_res > 0) d.surface_resolution = o.surface_res;
+  if (o.full_surface_queries) d.surface_half_queries = false;
   std::string cameras = o.cameras;
   if (cameras.empty() && o.reference) {
     // SoftRas's own cameras where the shared data has them; otherwise the Fibonacci stand-in.
@@ -118,6 +122,15 @@ shapekit::Command cmd(
       app.add_option("--surface-weight", o->surface_weight,
                      "weight of the 3D term towards the CAD's outer surface (0: silhouettes only)")
           ->check(shapekit::finite_range(0.0, 1e6));
+      app.add_option("--surface-views", o->surface_views,
+                     "views that decide the 3D term's outer CAD faces (default 100)")
+          ->check(shapekit::int_range(1, 100000));
+      app.add_option("--surface-res", o->surface_res,
+                     "resolution of those views' hard renders (default 512)")
+          ->check(shapekit::int_range(4, 4096));
+      app.add_flag("--full-surface-queries", o->full_surface_queries,
+                   "symmetric conversion: query the 3D term's nearest point for every vertex, not one per "
+                   "mirror pair");
       app.add_option("--schedule", o->schedule,
                      "quick, default, reference, or stages RES:SIGMA:ITERS[,...] on the default options");
       app.add_option("--repeat-below-iou", o->repeat_below_iou,

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include <omp.h>
 
@@ -80,6 +81,13 @@ void DeformObjective::set_mirror_partners(std::vector<int> partner) {
                   " is out of range or not mutual");
   partner_ = std::move(partner);
   targets_.clear();
+}
+
+void DeformObjective::set_surface_mirror(Eigen::VectorXi vertex_mirror) {
+  if (vertex_mirror.size() != 0 && vertex_mirror.size() != n_)
+    throw Error("deform objective: a vertex mirror map of " + std::to_string(vertex_mirror.size()) +
+                " entries for " + std::to_string(n_) + " vertices");
+  if (surface_) surface_->set_mirror(std::move(vertex_mirror));
 }
 
 int DeformObjective::stands_for(int v) const {

@@ -66,6 +66,10 @@ class DeformObjective {
   // effect at the next set_stage(). Throws shape::Error when the size differs from the cameras' or an entry
   // is out of range or not mutual.
   void set_mirror_partners(std::vector<int> partner);
+  // The 3D term's mirror map for a mesh kept symmetric about x = 0: one nearest-point query per vertex
+  // pair (SurfaceAttraction::set_mirror; exact for a CAD symmetric about x = 0). No effect without the 3D
+  // term. Throws shape::Error as SurfaceAttraction::set_mirror, or when the size is neither 0 nor n.
+  void set_surface_mirror(Eigen::VectorXi vertex_mirror);
   // Views stood for by evaluating v: 2 for a view with a partner other than itself, else 1.
   int stands_for(int v) const;
   // The current stage's flipped target of v's partner (empty when v has none or is its own).

@@ -202,6 +202,7 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
       DeformObjectiveWeights{o.laplacian_weight, o.flatten_weight, o.surface_weight, o.surface_epsilon},
       surface_faces);
   objective.set_mirror_partners(partner);
+  if (o.symmetry && o.surface_half_queries) objective.set_surface_mirror(mirror);
   ViewSampler sampler(static_cast<int>(rendered.size()), per_step, o.seed);
   const auto next_views = [&] {
     std::vector<int> views = sampler.next();

@@ -70,6 +70,11 @@ struct DeformOptions {
   double surface_epsilon = 0.002;
   int surface_views = 100;
   int surface_resolution = 512;
+  // Symmetric conversions only: one nearest-point query per mirror pair of vertices, the partner taking
+  // the mirrored answer, the side queried alternating from step to step (SurfaceAttraction::set_mirror):
+  // exact for a CAD symmetric about x = 0, half the 3D term's cost (docs/conversion.md measures it on the
+  // nearly symmetric cars). Off: every vertex queried.
+  bool surface_half_queries = true;
   // Stages repeat while the silhouettes are far from converged: after a stage (or a repeat of it), when the
   // mean hard-silhouette IoU over the training views at its resolution is below repeat_below_iou and the
   // last round gained at least repeat_min_gain, the stage runs again (lr restarting), at most

@@ -1,6 +1,8 @@
 #include "libshape/deform/surface_attraction.h"
 
 #include <cmath>
+#include <string>
+#include <utility>
 
 #include <omp.h>
 
@@ -14,11 +16,30 @@ SurfaceAttraction::SurfaceAttraction(const Eigen::MatrixXd& V, const Eigen::Matr
   if (!(epsilon > 0 && std::isfinite(epsilon))) throw Error("surface attraction: epsilon must be positive");
 }
 
+void SurfaceAttraction::set_mirror(Eigen::VectorXi mirror) {
+  for (Eigen::Index i = 0; i < mirror.size(); ++i)
+    if (mirror(i) < 0 || mirror(i) >= mirror.size() || mirror(mirror(i)) != i)
+      throw Error("surface attraction: mirror map entry " + std::to_string(i) +
+                  " is out of range or not an involution");
+  mirror_ = std::move(mirror);
+}
+
 double SurfaceAttraction::accumulate(const Eigen::MatrixXd& X, double weight, Eigen::MatrixXd* grad) {
   if (X.cols() != 3) throw Error("surface attraction: vertices must have 3 columns");
   if (grad && (grad->rows() != X.rows() || grad->cols() != 3))
     throw Error("surface attraction: gradient size mismatch");
   const Eigen::Index n = X.rows();
+  const bool paired = mirror_.size() > 0;
+  if (paired && mirror_.size() != n)
+    throw Error("surface attraction: " + std::to_string(n) + " vertices for a mirror map of " +
+                std::to_string(mirror_.size()));
+  // With a mirror map, vertex i is queried when it is on the plane or the member of its pair this call
+  // takes (the smaller index on even calls, the larger on odd ones); its partner copies the mirrored answer.
+  const bool take_larger = (calls_++ % 2) == 1;
+  const auto queried = [&](Eigen::Index i) {
+    const Eigen::Index m = mirror_(i);
+    return m == i || (m > i) != take_larger;
+  };
   if (hint_.rows() != n) {
     hint_.resize(n, 3);
     for (Eigen::Index i = 0; i < n; ++i) hint_.row(i) = tree_.closest_point(X.row(i).transpose()).transpose();
@@ -27,14 +48,21 @@ double SurfaceAttraction::accumulate(const Eigen::MatrixXd& X, double weight, Ei
   Eigen::VectorXd rho(n);
 #pragma omp parallel for schedule(static) if (!omp_in_parallel())
   for (Eigen::Index i = 0; i < n; ++i) {
+    if (paired && !queried(i)) continue;
     const Eigen::Vector3d x = X.row(i).transpose();
     const Eigen::Vector3d p = tree_.closest_point(x, hint_.row(i).transpose());
     hint_.row(i) = p.transpose();
     const Eigen::Vector3d d = x - p;
     const double r = std::sqrt(d.squaredNorm() + eps2);
     rho(i) = r - epsilon_;
-    if (grad) grad->row(i) += (weight / static_cast<double>(n) / r) * d.transpose();
+    if (!grad) continue;
+    const Eigen::RowVector3d g = (weight / static_cast<double>(n) / r) * d.transpose();
+    grad->row(i) += g;
+    if (paired && mirror_(i) != i) grad->row(mirror_(i)) += Eigen::RowVector3d(-g.x(), g.y(), g.z());
   }
+  if (paired)
+    for (Eigen::Index i = 0; i < n; ++i)
+      if (!queried(i)) rho(i) = rho(mirror_(i));
   return rho.sum() / static_cast<double>(n);
 }
 

@@ -29,10 +29,25 @@ class SurfaceAttraction {
   // it), so it is not const; runs over the vertices in parallel unless called inside a parallel region.
   double accumulate(const Eigen::MatrixXd& X, double weight = 1.0, Eigen::MatrixXd* grad = nullptr);
 
+  // Half the nearest-point queries for vertices kept mirror-symmetric about x = 0 (the symmetric
+  // conversion, deform/vertex_parametrization.h): mirror (n entries, an involution, vertex i's mirror
+  // image, itself on the plane; template/mirror_map.h) makes accumulate() query one vertex of each pair and
+  // give its partner the mirrored answer (ρ equal, gradient with x negated); vertices on the plane are
+  // queried themselves. Which vertex of a pair is queried alternates from call to call, so over two
+  // consecutive calls both halves of the target are used. Exact (the same E and gradient as without) when
+  // X is mirror-symmetric under `mirror` and the target surface is symmetric about x = 0; for a nearly
+  // symmetric CAD it is the full term with each side's nearest point taken from the other side's in turn
+  // (docs/conversion.md measures the effect). Empty: every vertex is queried (the default). Throws
+  // shape::Error when an entry is out of range or the map is not an involution; accumulate() throws when
+  // X's rows differ from the map's size.
+  void set_mirror(Eigen::VectorXi mirror);
+
  private:
   ClosestPointTree tree_;
   double epsilon_;
-  Eigen::MatrixXd hint_;  // n×3, empty before the first call
+  Eigen::MatrixXd hint_;    // n×3, empty before the first call
+  Eigen::VectorXi mirror_;  // empty: no pairing
+  long calls_ = 0;          // accumulate() calls, the side queried alternates with its parity
 };
 
 }  // namespace shape

@@ -32,6 +32,7 @@ OuterSurface outer_surface(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
 #endif
   std::vector<std::vector<char>> face_seen(threads, std::vector<char>(static_cast<size_t>(F.rows()), 0));
   std::vector<std::vector<char>> visible(threads, std::vector<char>(static_cast<size_t>(candidates), 0));
+  std::vector<FaceBuffer> bufs(threads);
   const int n_views = static_cast<int>(cameras.size());
 #pragma omp parallel for schedule(dynamic) num_threads(threads)
   for (int v = 0; v < n_views; ++v) {
@@ -39,8 +40,9 @@ OuterSurface outer_surface(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
 #ifdef _OPENMP
     t = omp_get_thread_num();
 #endif
-    const FaceBuffer buf =
-        rasterize_faces(project_to_pixels(V, cameras[v], resolution, resolution), F, resolution, resolution);
+    FaceBuffer& buf = bufs[t];
+    rasterize_faces(project_to_pixels(V, cameras[v], resolution, resolution), F, resolution, resolution, 1e-6,
+                    buf);
     for (int f : buf.face)
       if (f >= 0) face_seen[t][f] = 1;
     const Eigen::MatrixXd P = project_to_pixels(all.points, cameras[v], resolution, resolution);

@@ -14,8 +14,14 @@ std::size_t FaceBuffer::covered_count() const {
 
 FaceBuffer rasterize_faces(const Eigen::MatrixXd& P, const Eigen::MatrixXi& F, int width, int height,
                            double near) {
-  if (width < 1 || height < 1) throw Error("rasterize_faces: image size must be positive");
   FaceBuffer buf;
+  rasterize_faces(P, F, width, height, near, buf);
+  return buf;
+}
+
+void rasterize_faces(const Eigen::MatrixXd& P, const Eigen::MatrixXi& F, int width, int height, double near,
+                     FaceBuffer& buf) {
+  if (width < 1 || height < 1) throw Error("rasterize_faces: image size must be positive");
   buf.width = width;
   buf.height = height;
   buf.face.assign(static_cast<size_t>(width) * height, -1);
@@ -36,9 +42,32 @@ FaceBuffer rasterize_faces(const Eigen::MatrixXd& P, const Eigen::MatrixXi& F, i
     const int ymax = std::min(height - 1, static_cast<int>(std::ceil(std::max({y0, y1, y2}) - 0.5)));
     const double inv_area = 1.0 / area;
     const double iz0 = 1.0 / z0, iz1 = 1.0 / z1, iz2 = 1.0 / z2;
+    // Each weight is linear along a row, w_k(px) = a_k + b_k·px; the pixels where all three can be ≥ 0
+    // form one span, found per row from the roots and widened by 2 pixels, and only the span is tested
+    // with the exact per-pixel formula below: the covered pixels are the same as over the whole box. An
+    // edge whose slope is too small for its root to be accurate to a pixel (err ≈ 1e-12·(1 + M²)/|Δy|,
+    // M the largest coordinate) does not narrow the span.
+    const double m = std::max({std::abs(x0), std::abs(x1), std::abs(x2), std::abs(y0), std::abs(y1),
+                               std::abs(y2), static_cast<double>(std::max(width, height))});
+    const double min_dy = 1e-12 * (1 + m * m);
+    const double dy[3] = {y2 - y1, y0 - y2, y1 - y0};  // w_k's slope is −dy[k] / area
     for (int y = ymin; y <= ymax; ++y) {
       const double py = y + 0.5;
-      for (int x = xmin; x <= xmax; ++x) {
+      double lo = xmin, hi = xmax + 1;  // the span of px, pixel x covering [x, x + 1)
+      const double w0_at0 = (x1 * (y2 - py) - x2 * (y1 - py)) * inv_area;
+      const double w1_at0 = (x2 * (y0 - py) - x0 * (y2 - py)) * inv_area;
+      const double at0[3] = {w0_at0, w1_at0, 1.0 - w0_at0 - w1_at0};
+      for (int k = 0; k < 3; ++k) {
+        if (!(std::abs(dy[k]) >= min_dy)) continue;
+        const double slope = -dy[k] * inv_area, root = -at0[k] / slope;
+        if (slope > 0)
+          lo = std::max(lo, root);  // w_k ≥ 0 right of the root
+        else
+          hi = std::min(hi, root);
+      }
+      const int x_first = std::max(xmin, static_cast<int>(std::max(-1e9, std::floor(lo - 0.5))) - 2);
+      const int x_last = std::min(xmax, static_cast<int>(std::min(1e9, std::ceil(hi - 0.5))) + 2);
+      for (int x = x_first; x <= x_last; ++x) {
         const double px = x + 0.5;
         // Barycentric weights, sign-normalized so both windings count as inside.
         const double w0 = ((x1 - px) * (y2 - py) - (x2 - px) * (y1 - py)) * inv_area;
@@ -54,7 +83,6 @@ FaceBuffer rasterize_faces(const Eigen::MatrixXd& P, const Eigen::MatrixXi& F, i
       }
     }
   }
-  return buf;
 }
 
 }  // namespace shape

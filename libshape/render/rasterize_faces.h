@@ -25,5 +25,9 @@ struct FaceBuffer {
 // Throws shape::Error when width or height < 1 or an index is out of range.
 FaceBuffer rasterize_faces(const Eigen::MatrixXd& P, const Eigen::MatrixXi& F, int width, int height,
                            double near = 1e-6);
+// The same into `buf` (overwritten), reusing its storage: callers that render many views of the same size
+// (mesh/outer_surface.h) allocate and page in the buffers once instead of once per view.
+void rasterize_faces(const Eigen::MatrixXd& P, const Eigen::MatrixXi& F, int width, int height, double near,
+                     FaceBuffer& buf);
 
 }  // namespace shape

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Conversion speed, old binary against new, on the same cars (docs/conversion.md, "Speed, third round"):
+# ROUNDS alternating `shapekit deform` runs of OLD and NEW (wall time per run, CPU sum of the per-car
+# cpu_seconds; the machine drifts, so compare the medians), then `shapekit eval` (100 views at 256², 20 000
+# samples, flipped faces against the template) on the last run of each.
+#
+#   scripts/speed_benchmark.sh OUT_DIR CAD_DIR ROUNDS OLD_SHAPEKIT NEW_SHAPEKIT [extra NEW deform flags]
+#   e.g. scripts/speed_benchmark.sh out/speed8 DIR_WITH_THE_8 2 /work/main/build/bin/shapekit build/bin/shapekit
+set -euo pipefail
+out=$1 cad=$2 rounds=$3 old=$4 new=$5
+shift 5
+mkdir -p "$out"
+"$new" template --out "$out/template.obj" > /dev/null
+for r in $(seq 1 "$rounds"); do
+  for which in old new; do
+    cli=$old flags=()
+    if [ "$which" = new ]; then cli=$new flags=("$@"); fi
+    rm -rf "$out/$which"
+    start=$(date +%s.%N)
+    "$cli" deform --cad "$cad" --out "$out/$which" --threads 2 "${flags[@]}" > "$out/$which.log" 2>&1
+    end=$(date +%s.%N)
+    cpu=$(/usr/bin/python3 -c "import json,pathlib,sys; print(round(sum(json.loads(p.read_text())['cpu_seconds'] for p in pathlib.Path(sys.argv[1]).glob('*.json')), 2))" "$out/$which")
+    echo "round $r $which: wall $(echo "$end - $start" | bc) s, CPU sum $cpu s" | tee -a "$out/times.txt"
+  done
+done
+for which in old new; do
+  echo "== $which"
+  "$new" eval --cad "$cad" --meshes "$out/$which" --template "$out/template.obj" --json "$out/eval-$which.json" \
+    --threads 2 | tail -n 12
+done
