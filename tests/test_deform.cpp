@@ -11,6 +11,7 @@
 #include "libshape/deform/camera_angles.h"
 #include "libshape/deform/deform_objective.h"
 #include "libshape/deform/deform_to_template.h"
+#include "libshape/deform/loss_plateau.h"
 #include "libshape/deform/mesh_regularizers.h"
 #include "libshape/deform/shrink_wrap.h"
 #include "libshape/deform/surface_attraction.h"
@@ -460,3 +461,74 @@ TEST(DeformCli, ConvertsGoodCarsAndListsBadOnes) {
 }
 
 }  // namespace
+
+TEST(LossPlateau, StopsOnAPlateauAndNotBefore) {
+  // A loss falling as 1/(1 + k) plus a floor: windows of 10, gain threshold 1 %. The first k where the
+  // criterion holds, computed independently from the closed form of the window sums.
+  const int w = 10;
+  const double gain = 0.01;
+  std::vector<double> losses;
+  const auto loss = [](int k) { return 0.05 + 1.0 / (1.0 + k); };
+  int expected = -1;
+  for (int n = 2 * w; n < 2000 && expected < 0; ++n) {
+    double last = 0, before = 0;
+    for (int k = n - w; k < n; ++k) last += loss(k);
+    for (int k = n - 2 * w; k < n - w; ++k) before += loss(k);
+    if (before - last < gain * before) expected = n;
+  }
+  ASSERT_GT(expected, 4 * w);  // a sequence that falls fast at first: the criterion is not trivially met
+  int stopped = -1;
+  for (int k = 0; k < 2000 && stopped < 0; ++k) {
+    losses.push_back(loss(k));
+    if (shape::loss_plateaued(losses, w, gain)) stopped = static_cast<int>(losses.size());
+  }
+  EXPECT_EQ(stopped, expected);
+  // Flat from the start: as soon as two windows exist, not before; window 0 never stops.
+  const std::vector<double> flat(2 * w, 0.3);
+  EXPECT_TRUE(shape::loss_plateaued(flat, w, gain));
+  EXPECT_FALSE(shape::loss_plateaued(std::vector<double>(2 * w - 1, 0.3), w, gain));
+  EXPECT_FALSE(shape::loss_plateaued(flat, 0, gain));
+  // Noise around a falling trend does not stop it while the windows' means fall by more than the gain.
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<double> noise(-0.05, 0.05);
+  std::vector<double> noisy;
+  for (int k = 0; k < 60; ++k) {
+    noisy.push_back(1.0 - 0.01 * k + noise(rng));
+    EXPECT_FALSE(shape::loss_plateaued(noisy, 20, gain)) << k;
+  }
+  EXPECT_THROW(shape::loss_plateaued(flat, -1, gain), shape::Error);
+  EXPECT_THROW(shape::loss_plateaued(flat, w, std::nan("")), shape::Error);
+}
+
+TEST(DeformToTemplate, EarlyStoppingEndsStagesOnAPlateau) {
+  Eigen::MatrixXd B, T;
+  Eigen::MatrixXi BF, TF;
+  box({0.9, 0.6, 2.0}, B, BF);
+  shape::load_template("", T, TF);
+  auto o = short_options();
+  o.stages = {{32, 1e-4, 30}, {32, 1e-4, 300}};
+  o.views = 8;
+  o.views_per_iteration = 4;
+  o.stage_end_lr = 1;  // a constant lr: the loss levels off and jitters
+  o.surface_views = 24;
+  o.surface_resolution = 128;
+  o.repeat_below_iou = 0;
+  o.plateau_window = 0;
+  EXPECT_EQ(shape::deform_to_template(B, BF, T, TF, o).stage_steps, (std::vector<int>{30, 300}));
+  o.plateau_window = 10;
+  o.plateau_min_gain = 0.01;
+  const auto early = shape::deform_to_template(B, BF, T, TF, o);
+  ASSERT_EQ(early.stage_steps.size(), 2u);
+  // The first stage falls fast for 30 steps and runs them all; the second starts where it ended and stops
+  // early, though not before two windows.
+  EXPECT_EQ(early.stage_steps[0], 30);
+  EXPECT_LT(early.stage_steps[1], 150);
+  EXPECT_GE(early.stage_steps[1], 20);
+  EXPECT_EQ(early.iterations, early.stage_steps[0] + early.stage_steps[1]);
+  EXPECT_GT(early.train_iou, 0.8);
+  o.plateau_window = -1;
+  EXPECT_THROW(shape::deform_to_template(B, BF, T, TF, o), shape::Error);
+  o.plateau_window = 10;
+  o.plateau_min_gain = -0.1;
+  EXPECT_THROW(shape::deform_to_template(B, BF, T, TF, o), shape::Error);
+}

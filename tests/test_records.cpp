@@ -66,6 +66,7 @@ shape::ConversionRecord conversion_record() {
   c.parameters.init = shape::DeformInit::Template;
   c.parameters.camera_angles = {Eigen::Vector3d(2.732, 30, 15)};
   c.stage_iou = {0.8, 0.9};
+  c.stage_steps = {20, 17};
   c.normalization = {{0.1, -0.2, 0.3}, 0.25, "note"};
   c.losses = {0.1, 0.2, 0.3, 0.4, 1.0};
   c.surface_faces = 12;

@@ -16,6 +16,7 @@
 #include "libshape/deform/adam.h"
 #include "libshape/deform/camera_angles.h"
 #include "libshape/deform/deform_objective.h"
+#include "libshape/deform/loss_plateau.h"
 #include "libshape/deform/vertex_parametrization.h"
 #include "libshape/mesh/mesh_info.h"
 #include "libshape/mesh/outer_surface.h"
@@ -116,6 +117,8 @@ void validate_deform_options(const DeformOptions& o) {
       !std::isfinite(o.repeat_min_gain) || o.max_stage_repeats < 0)
     throw Error(
         "deform: repeat_below_iou must be in [0, 1], repeat_min_gain finite and ≥ 0, max_stage_repeats ≥ 0");
+  if (o.plateau_window < 0 || !(o.plateau_min_gain >= 0) || !std::isfinite(o.plateau_min_gain))
+    throw Error("deform: plateau_window must be ≥ 0 and plateau_min_gain finite and ≥ 0");
   if (!(o.init_fill > 0 && o.init_fill < 1)) throw Error("deform: init_fill must be in (0, 1)");
   if (o.init == DeformInit::ShrinkWrap &&
       (o.shrink_wrap.iterations < 0 || !(o.shrink_wrap.step > 0 && o.shrink_wrap.step <= 1) ||
@@ -230,6 +233,7 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
   for (const DeformStage& stage : o.stages) {
     objective.set_stage(stage.resolution, stage.sigma, o.cull_eps);
     for (int round = 0;; ++round) {
+      std::vector<double> step_loss;
       for (int it = 0; it < stage.iterations; ++it) {
         par.forward(displace, centre, V);
         loss = objective.evaluate(V, next_views(), gradV);
@@ -242,7 +246,10 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
         adam_d.step(displace, g_disp, lr);
         adam_c.step(centre, g_c, lr);
         ++r.iterations;
+        step_loss.push_back(loss.total);
+        if (loss_plateaued(step_loss, o.plateau_window, o.plateau_min_gain)) break;
       }
+      r.stage_steps.push_back(static_cast<int>(step_loss.size()));
       if (!(o.repeat_below_iou > 0) || stage.iterations == 0) break;
       par.forward(displace, centre, V);
       r.stage_iou.push_back(stage_iou(stage.resolution));

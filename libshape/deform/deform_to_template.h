@@ -85,6 +85,12 @@ struct DeformOptions {
   double repeat_below_iou = 0.85;
   double repeat_min_gain = 0.002;
   int max_stage_repeats = 3;
+  // Early stopping: a stage (each round of it) ends before its `iterations` once the mean total loss of
+  // its last plateau_window steps is not below that of the plateau_window steps before by at least
+  // plateau_min_gain times the latter (the views differ from step to step, so single steps are too
+  // noisy to compare). 0: every stage runs its steps (the default; docs/conversion.md measures it).
+  int plateau_window = 0;
+  double plateau_min_gain = 0.002;
   double lr = 0.01, beta1 = 0.5, beta2 = 0.99;  // Adam, as SoftRas
   double stage_end_lr = 0.1;  // within each stage lr decays (cosine) to lr · stage_end_lr; 1: constant
   DeformInit init = DeformInit::BoundingEllipsoid;
@@ -119,6 +125,8 @@ struct DeformResult {
   double train_iou = 0;           // mean hard-silhouette IoU over the training views at the last
                                   // stage's resolution, after the last step
   int iterations = 0;             // Adam steps taken
+  std::vector<int> stage_steps;   // steps taken in each stage round (fewer than the stage's when early
+                                  // stopping ended it)
   std::vector<double> stage_iou;  // mean hard IoU at the stage's resolution after each stage round (only
                                   // measured when stages may repeat)
   // Symmetric conversions: the CAD's own left-right agreement at the training views, the mean over
@@ -134,7 +142,8 @@ struct DeformResult {
 // stage, a stage's resolution outside [4, 4096], σ not > 0 or iterations < 0, lr not positive and finite,
 // β outside [0, 1), a weight negative or not finite, camera_distance not positive, viewing angle outside
 // (0, 90), view_phase not finite, cull_eps outside [0, 0.5), the 3D term on with ε not > 0, surface_views
-// < 1 or surface_resolution outside [4, 4096], stage_end_lr outside (0, 1], a camera angle not finite or at distance ≤ 0, repeat_below_iou outside
+// < 1 or surface_resolution outside [4, 4096], plateau_window < 0, plateau_min_gain negative or not finite,
+// stage_end_lr outside (0, 1], a camera angle not finite or at distance ≤ 0, repeat_below_iou outside
 // [0, 1], repeat_min_gain negative or not finite, max_stage_repeats < 0, init_fill outside (0, 1), or the
 // shrink wrap on with iterations < 0, step outside (0, 1] or relax outside [0, 1].
 // deform_to_template checks its options with it; callers that convert many cars check once up front.

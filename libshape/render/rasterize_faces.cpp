@@ -7,6 +7,12 @@
 #include "libshape/core/error.h"
 
 namespace shape {
+namespace {
+
+// Boxes at least this many pixels wide are rasterized by row spans (measured: docs/conversion.md).
+constexpr int kSpanMinWidth = 8;
+
+}  // namespace
 
 std::size_t FaceBuffer::covered_count() const {
   return static_cast<std::size_t>(std::count_if(face.begin(), face.end(), [](int f) { return f >= 0; }));
@@ -46,7 +52,29 @@ void rasterize_faces(const Eigen::MatrixXd& P, const Eigen::MatrixXi& F, int wid
     // form one span, found per row from the roots and widened by 2 pixels, and only the span is tested
     // with the exact per-pixel formula below: the covered pixels are the same as over the whole box. An
     // edge whose slope is too small for its root to be accurate to a pixel (err ≈ 1e-12·(1 + M²)/|Δy|,
-    // M the largest coordinate) does not narrow the span.
+    // M the largest coordinate) does not narrow the span. Narrow boxes are tested whole: there the roots
+    // cost more than the pixels they skip.
+    const auto cover_row = [&](int y, int x_first, int x_last) {
+      const double py = y + 0.5;
+      for (int x = x_first; x <= x_last; ++x) {
+        const double px = x + 0.5;
+        // Barycentric weights, sign-normalized so both windings count as inside.
+        const double w0 = ((x1 - px) * (y2 - py) - (x2 - px) * (y1 - py)) * inv_area;
+        const double w1 = ((x2 - px) * (y0 - py) - (x0 - px) * (y2 - py)) * inv_area;
+        const double w2 = 1.0 - w0 - w1;
+        if (w0 < 0 || w1 < 0 || w2 < 0) continue;
+        const float depth = static_cast<float>(1.0 / (w0 * iz0 + w1 * iz1 + w2 * iz2));
+        const size_t idx = static_cast<size_t>(y) * width + x;
+        if (depth < buf.depth[idx]) {
+          buf.depth[idx] = depth;
+          buf.face[idx] = static_cast<int>(f);
+        }
+      }
+    };
+    if (xmax - xmin < kSpanMinWidth) {
+      for (int y = ymin; y <= ymax; ++y) cover_row(y, xmin, xmax);
+      continue;
+    }
     const double m = std::max({std::abs(x0), std::abs(x1), std::abs(x2), std::abs(y0), std::abs(y1),
                                std::abs(y2), static_cast<double>(std::max(width, height))});
     const double min_dy = 1e-12 * (1 + m * m);
@@ -65,22 +93,8 @@ void rasterize_faces(const Eigen::MatrixXd& P, const Eigen::MatrixXi& F, int wid
         else
           hi = std::min(hi, root);
       }
-      const int x_first = std::max(xmin, static_cast<int>(std::max(-1e9, std::floor(lo - 0.5))) - 2);
-      const int x_last = std::min(xmax, static_cast<int>(std::min(1e9, std::ceil(hi - 0.5))) + 2);
-      for (int x = x_first; x <= x_last; ++x) {
-        const double px = x + 0.5;
-        // Barycentric weights, sign-normalized so both windings count as inside.
-        const double w0 = ((x1 - px) * (y2 - py) - (x2 - px) * (y1 - py)) * inv_area;
-        const double w1 = ((x2 - px) * (y0 - py) - (x0 - px) * (y2 - py)) * inv_area;
-        const double w2 = 1.0 - w0 - w1;
-        if (w0 < 0 || w1 < 0 || w2 < 0) continue;
-        const float depth = static_cast<float>(1.0 / (w0 * iz0 + w1 * iz1 + w2 * iz2));
-        const size_t idx = static_cast<size_t>(y) * width + x;
-        if (depth < buf.depth[idx]) {
-          buf.depth[idx] = depth;
-          buf.face[idx] = static_cast<int>(f);
-        }
-      }
+      cover_row(y, std::max(xmin, static_cast<int>(std::max(-1e9, std::floor(lo - 0.5))) - 2),
+                std::min(xmax, static_cast<int>(std::min(1e9, std::ceil(hi - 0.5))) + 2));
     }
   }
 }
