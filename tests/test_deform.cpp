@@ -532,3 +532,36 @@ TEST(DeformToTemplate, EarlyStoppingEndsStagesOnAPlateau) {
   o.plateau_min_gain = -0.1;
   EXPECT_THROW(shape::deform_to_template(B, BF, T, TF, o), shape::Error);
 }
+
+// Query interval 2: the second call keeps the first call's nearest points as fixed correspondences (its
+// value and gradient those of ρ(|x − p|) with p fixed), the third queries again (the full term's value).
+TEST(SurfaceAttraction, QueryIntervalKeepsTheNearestPointsBetweenQueries) {
+  Eigen::MatrixXd T, X;
+  Eigen::MatrixXi TF, XF;
+  shape::make_spherified_cube(4, T, TF);
+  shape::make_spherified_cube(3, X, XF);
+  X *= 1.3;
+  const double eps = 0.05;
+  shape::SurfaceAttraction every(T, TF, {}, eps), second(T, TF, {}, eps);
+  second.set_query_interval(2);
+  const shape::ClosestPointTree tree(T, TF);
+  Eigen::MatrixXd P(X.rows(), 3);
+  for (int i = 0; i < X.rows(); ++i) P.row(i) = tree.closest_point(X.row(i).transpose()).transpose();
+  EXPECT_NEAR(second.accumulate(X), every.accumulate(X), 1e-14);
+  Eigen::MatrixXd Y = X;
+  Y.col(0).array() += 0.2;  // the nearest points move: a fixed correspondence differs from the full term
+  Eigen::MatrixXd g = Eigen::MatrixXd::Zero(Y.rows(), 3), want = g;
+  double fixed = 0;
+  for (int i = 0; i < Y.rows(); ++i) {
+    const Eigen::RowVector3d d = Y.row(i) - P.row(i);
+    const double r = std::sqrt(d.squaredNorm() + eps * eps);
+    fixed += (r - eps) / static_cast<double>(Y.rows());
+    want.row(i) = d / (r * static_cast<double>(Y.rows()));
+  }
+  EXPECT_NEAR(second.accumulate(Y, 1.0, &g), fixed, 1e-14);
+  EXPECT_LT((g - want).norm(), 1e-12 * want.norm());
+  const double full = every.accumulate(Y);
+  EXPECT_GT(std::abs(full - fixed), 1e-3);
+  EXPECT_NEAR(second.accumulate(Y), full, 1e-14);  // the third call queries
+  EXPECT_THROW(second.set_query_interval(0), shape::Error);
+}

@@ -37,7 +37,7 @@ struct Options {
   std::vector<std::string> cad;
   std::string out, templ, schedule = "default", init, cameras;
   int views = 0, res = 0, iters = 0, threads = 2, views_per_iteration = -1, surface_views = 0,
-      surface_res = 0, plateau_window = -1;
+      surface_res = 0, plateau_window = -1, surface_query_interval = 0;
   double surface_weight = -1, repeat_below_iou = -1, plateau_min_gain = -1;
   unsigned seed = 0;
   bool reference = false, no_symmetry = false, full_surface_queries = false;
@@ -55,6 +55,7 @@ shape::DeformOptions make_options(const Options& o) {
   if (o.surface_views > 0) d.surface_views = o.surface_views;
   if (o.surface_res > 0) d.surface_resolution = o.surface_res;
   if (o.full_surface_queries) d.surface_half_queries = false;
+  if (o.surface_query_interval > 0) d.surface_query_interval = o.surface_query_interval;
   if (o.plateau_window >= 0) d.plateau_window = o.plateau_window;
   if (o.plateau_min_gain >= 0) d.plateau_min_gain = o.plateau_min_gain;
   std::string cameras = o.cameras;
@@ -133,6 +134,9 @@ shapekit::Command cmd(
       app.add_flag("--full-surface-queries", o->full_surface_queries,
                    "symmetric conversion: query the 3D term's nearest point for every vertex, not one per "
                    "mirror pair");
+      app.add_option("--surface-query-interval", o->surface_query_interval,
+                     "re-query the 3D term's nearest points every N steps, keeping them in between (default 1)")
+          ->check(shapekit::int_range(1, 1000000));
       app.add_option("--plateau-window", o->plateau_window,
                      "early stopping: end a stage once the mean loss of its last N steps is not below the "
                      "N before by --plateau-min-gain (0: off, the default)")

@@ -90,6 +90,11 @@ void DeformObjective::set_surface_mirror(Eigen::VectorXi vertex_mirror) {
   if (surface_) surface_->set_mirror(std::move(vertex_mirror));
 }
 
+void DeformObjective::set_surface_query_interval(int interval) {
+  if (interval < 1) throw Error("deform objective: surface query interval must be ≥ 1");
+  if (surface_) surface_->set_query_interval(interval);
+}
+
 int DeformObjective::stands_for(int v) const {
   return v < static_cast<int>(partner_.size()) && partner_[v] >= 0 && partner_[v] != v ? 2 : 1;
 }

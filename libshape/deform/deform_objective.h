@@ -70,6 +70,10 @@ class DeformObjective {
   // pair (SurfaceAttraction::set_mirror; exact for a CAD symmetric about x = 0). No effect without the 3D
   // term. Throws shape::Error as SurfaceAttraction::set_mirror, or when the size is neither 0 nor n.
   void set_surface_mirror(Eigen::VectorXi vertex_mirror);
+  // The 3D term's nearest points queried every `interval`-th evaluate() only
+  // (SurfaceAttraction::set_query_interval). No effect without the 3D term. Throws shape::Error when
+  // interval < 1.
+  void set_surface_query_interval(int interval);
   // Views stood for by evaluating v: 2 for a view with a partner other than itself, else 1.
   int stands_for(int v) const;
   // The current stage's flipped target of v's partner (empty when v has none or is its own).

@@ -110,8 +110,10 @@ void validate_deform_options(const DeformOptions& o) {
   if (!std::isfinite(o.view_phase)) throw Error("deform: view_phase must be finite");
   if (!(o.cull_eps >= 0 && o.cull_eps < 0.5)) throw Error("deform: cull_eps must be in [0, 0.5)");
   if (o.surface_weight > 0 && (!(o.surface_epsilon > 0) || o.surface_views < 1 || o.surface_resolution < 4 ||
-                               o.surface_resolution > 4096))
-    throw Error("deform: bad surface term (epsilon must be > 0, views ≥ 1, resolution in [4, 4096])");
+                               o.surface_resolution > 4096 || o.surface_query_interval < 1))
+    throw Error(
+        "deform: bad surface term (epsilon must be > 0, views ≥ 1, resolution in [4, 4096], query interval "
+        "≥ 1)");
   if (!(o.stage_end_lr > 0 && o.stage_end_lr <= 1)) throw Error("deform: stage_end_lr must be in (0, 1]");
   if (!(o.repeat_below_iou >= 0 && o.repeat_below_iou <= 1) || !(o.repeat_min_gain >= 0) ||
       !std::isfinite(o.repeat_min_gain) || o.max_stage_repeats < 0)
@@ -206,6 +208,7 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
       surface_faces);
   objective.set_mirror_partners(partner);
   if (o.symmetry && o.surface_half_queries) objective.set_surface_mirror(mirror);
+  objective.set_surface_query_interval(o.surface_query_interval);
   ViewSampler sampler(static_cast<int>(rendered.size()), per_step, o.seed);
   const auto next_views = [&] {
     std::vector<int> views = sampler.next();

@@ -75,6 +75,9 @@ struct DeformOptions {
   // exact for a CAD symmetric about x = 0, half the 3D term's cost (docs/conversion.md measures it on the
   // nearly symmetric cars). Off: every vertex queried.
   bool surface_half_queries = true;
+  // The 3D term's nearest points re-queried every surface_query_interval steps, the steps between keeping
+  // each vertex's last one (SurfaceAttraction::set_query_interval). 1: every step.
+  int surface_query_interval = 1;
   // Stages repeat while the silhouettes are far from converged: after a stage (or a repeat of it), when the
   // mean hard-silhouette IoU over the training views at its resolution is below repeat_below_iou and the
   // last round gained at least repeat_min_gain, the stage runs again (lr restarting), at most
@@ -142,7 +145,7 @@ struct DeformResult {
 // stage, a stage's resolution outside [4, 4096], σ not > 0 or iterations < 0, lr not positive and finite,
 // β outside [0, 1), a weight negative or not finite, camera_distance not positive, viewing angle outside
 // (0, 90), view_phase not finite, cull_eps outside [0, 0.5), the 3D term on with ε not > 0, surface_views
-// < 1 or surface_resolution outside [4, 4096], plateau_window < 0, plateau_min_gain negative or not finite,
+// < 1, surface_resolution outside [4, 4096] or surface_query_interval < 1, plateau_window < 0, plateau_min_gain negative or not finite,
 // stage_end_lr outside (0, 1], a camera angle not finite or at distance ≤ 0, repeat_below_iou outside
 // [0, 1], repeat_min_gain negative or not finite, max_stage_repeats < 0, init_fill outside (0, 1), or the
 // shrink wrap on with iterations < 0, step outside (0, 1] or relax outside [0, 1].

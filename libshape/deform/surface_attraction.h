@@ -41,13 +41,20 @@ class SurfaceAttraction {
   // shape::Error when an entry is out of range or the map is not an involution; accumulate() throws when
   // X's rows differ from the map's size.
   void set_mirror(Eigen::VectorXi mirror);
+  // Nearest points queried on every `interval`-th accumulate() call only (the first call always queries);
+  // the calls between reuse each vertex's last nearest point as a fixed correspondence, E and its gradient
+  // taken with that point (ICP's fixed-correspondence step; the vertices move little from step to step).
+  // With a mirror map the side queried alternates between the querying calls. 1 (the default): every call
+  // queries. Throws shape::Error when interval < 1.
+  void set_query_interval(int interval);
 
  private:
   ClosestPointTree tree_;
   double epsilon_;
   Eigen::MatrixXd hint_;    // n×3, empty before the first call
   Eigen::VectorXi mirror_;  // empty: no pairing
-  long calls_ = 0;          // accumulate() calls, the side queried alternates with its parity
+  int interval_ = 1;
+  long calls_ = 0;          // accumulate() calls; querying ones (and among them the side) follow from it
 };
 
 }  // namespace shape
