@@ -36,10 +36,11 @@ namespace {
 struct Options {
   std::vector<std::string> cad;
   std::string out, templ, schedule = "default", init, cameras;
-  int views = 0, res = 0, iters = 0, threads = 2, views_per_iteration = -1, orientation_repair_rounds = -1;
-  double surface_weight = -1, repeat_below_iou = -1, orientation_weight = -1;
+  int views = 0, res = 0, iters = 0, threads = 2, views_per_iteration = -1, surface_views = 0,
+      surface_res = 0, plateau_window = -1, surface_query_interval = 0, orientation_repair_rounds = -1;
+  double surface_weight = -1, repeat_below_iou = -1, plateau_min_gain = -1, orientation_weight = -1;
   unsigned seed = 0;
-  bool reference = false, no_symmetry = false;
+  bool reference = false, no_symmetry = false, full_surface_queries = false;
   shape::PrepareOptions prepare;
 };
 
@@ -53,6 +54,12 @@ shape::DeformOptions make_options(const Options& o) {
   if (o.orientation_weight >= 0) d.orientation_weight = o.orientation_weight;
   if (o.orientation_repair_rounds >= 0) d.orientation_repair_rounds = o.orientation_repair_rounds;
   if (o.repeat_below_iou >= 0) d.repeat_below_iou = o.repeat_below_iou;
+  if (o.surface_views > 0) d.surface_views = o.surface_views;
+  if (o.surface_res > 0) d.surface_resolution = o.surface_res;
+  if (o.full_surface_queries) d.surface_half_queries = false;
+  if (o.surface_query_interval > 0) d.surface_query_interval = o.surface_query_interval;
+  if (o.plateau_window >= 0) d.plateau_window = o.plateau_window;
+  if (o.plateau_min_gain >= 0) d.plateau_min_gain = o.plateau_min_gain;
   std::string cameras = o.cameras;
   if (cameras.empty() && o.reference) {
     // SoftRas's own cameras where the shared data has them; otherwise the Fibonacci stand-in.
@@ -120,6 +127,26 @@ shapekit::Command cmd(
       app.add_option("--surface-weight", o->surface_weight,
                      "weight of the 3D term towards the CAD's outer surface (0: silhouettes only)")
           ->check(shapekit::finite_range(0.0, 1e6));
+      app.add_option("--surface-views", o->surface_views,
+                     "views that decide the 3D term's outer CAD faces (default 100)")
+          ->check(shapekit::int_range(1, 100000));
+      app.add_option("--surface-res", o->surface_res,
+                     "resolution of those views' hard renders (default 512)")
+          ->check(shapekit::int_range(4, 4096));
+      app.add_flag("--full-surface-queries", o->full_surface_queries,
+                   "symmetric conversion: query the 3D term's nearest point for every vertex, not one per "
+                   "mirror pair");
+      app.add_option("--surface-query-interval", o->surface_query_interval,
+                     "re-query the 3D term's nearest points every N steps, keeping them in between (default 1)")
+          ->check(shapekit::int_range(1, 1000000));
+      app.add_option("--plateau-window", o->plateau_window,
+                     "early stopping: end a stage once the mean loss of its last N steps is not below the "
+                     "N before by --plateau-min-gain (0: off, the default)")
+          ->check(shapekit::int_range(0, 1000000));
+      app.add_option("--plateau-min-gain", o->plateau_min_gain,
+                     "early stopping: the relative gain between the two windows below which a stage ends "
+                     "(default 0.002)")
+          ->check(shapekit::finite_range(0.0, 1.0));
       app.add_option("--orientation-weight", o->orientation_weight,
                      "weight of the barrier keeping faces turned as on the template (0: off; default 0.01)")
           ->check(shapekit::finite_range(0.0, 1e6));

@@ -16,6 +16,7 @@
 #include "libshape/deform/adam.h"
 #include "libshape/deform/camera_angles.h"
 #include "libshape/deform/deform_objective.h"
+#include "libshape/deform/loss_plateau.h"
 #include "libshape/deform/vertex_parametrization.h"
 #include "libshape/eval/mesh_quality.h"
 #include "libshape/mesh/mesh_info.h"
@@ -110,8 +111,10 @@ void validate_deform_options(const DeformOptions& o) {
   if (!std::isfinite(o.view_phase)) throw Error("deform: view_phase must be finite");
   if (!(o.cull_eps >= 0 && o.cull_eps < 0.5)) throw Error("deform: cull_eps must be in [0, 0.5)");
   if (o.surface_weight > 0 && (!(o.surface_epsilon > 0) || o.surface_views < 1 || o.surface_resolution < 4 ||
-                               o.surface_resolution > 4096))
-    throw Error("deform: bad surface term (epsilon must be > 0, views ≥ 1, resolution in [4, 4096])");
+                               o.surface_resolution > 4096 || o.surface_query_interval < 1))
+    throw Error(
+        "deform: bad surface term (epsilon must be > 0, views ≥ 1, resolution in [4, 4096], query interval "
+        "≥ 1)");
   if (!(o.orientation_margin >= 0 && o.orientation_margin < 1) || o.orientation_repair_rounds < 0 ||
       o.orientation_repair_steps < 0)
     throw Error("deform: orientation_margin must be in [0, 1), the repair's rounds and steps ≥ 0");
@@ -120,6 +123,8 @@ void validate_deform_options(const DeformOptions& o) {
       !std::isfinite(o.repeat_min_gain) || o.max_stage_repeats < 0)
     throw Error(
         "deform: repeat_below_iou must be in [0, 1], repeat_min_gain finite and ≥ 0, max_stage_repeats ≥ 0");
+  if (o.plateau_window < 0 || !(o.plateau_min_gain >= 0) || !std::isfinite(o.plateau_min_gain))
+    throw Error("deform: plateau_window must be ≥ 0 and plateau_min_gain finite and ≥ 0");
   if (!(o.init_fill > 0 && o.init_fill < 1)) throw Error("deform: init_fill must be in (0, 1)");
   if (o.init == DeformInit::ShrinkWrap &&
       (o.shrink_wrap.iterations < 0 || !(o.shrink_wrap.step > 0 && o.shrink_wrap.step <= 1) ||
@@ -208,6 +213,8 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
                              o.orientation_weight, o.orientation_margin},
       surface_faces);
   objective.set_mirror_partners(partner);
+  if (o.symmetry && o.surface_half_queries) objective.set_surface_mirror(mirror);
+  objective.set_surface_query_interval(o.surface_query_interval);
   ViewSampler sampler(static_cast<int>(rendered.size()), per_step, o.seed);
   const auto next_views = [&] {
     std::vector<int> views = sampler.next();
@@ -235,6 +242,7 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
   for (const DeformStage& stage : o.stages) {
     objective.set_stage(stage.resolution, stage.sigma, o.cull_eps);
     for (int round = 0;; ++round) {
+      std::vector<double> step_loss;
       for (int it = 0; it < stage.iterations; ++it) {
         par.forward(displace, centre, V);
         loss = objective.evaluate(V, next_views(), gradV);
@@ -247,7 +255,10 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
         adam_d.step(displace, g_disp, lr);
         adam_c.step(centre, g_c, lr);
         ++r.iterations;
+        step_loss.push_back(loss.total);
+        if (loss_plateaued(step_loss, o.plateau_window, o.plateau_min_gain)) break;
       }
+      r.stage_steps.push_back(static_cast<int>(step_loss.size()));
       if (!(o.repeat_below_iou > 0) || stage.iterations == 0) break;
       par.forward(displace, centre, V);
       r.stage_iou.push_back(stage_iou(stage.resolution));
