@@ -55,6 +55,58 @@ def broken(bundle, tmp, name, edit):
     return r.stdout.splitlines()
 
 
+def read_obj(path):
+    v, f = [], []
+    for line in path.read_text().splitlines():
+        if line.startswith("v "):
+            v.append([float(x) for x in line.split()[1:4]])
+        elif line.startswith("f "):
+            f.append([int(x.split("/")[0]) - 1 for x in line.split()[1:4]])
+    return np.array(v), np.array(f)
+
+
+def check_keypoints3d(bundle, points):
+    """The --keypoints3d table recomputed here: each point mapped by its car's recorded frame, its nearest
+    vertex a vote; ranked by votes, then mean distance, then vertex id; confidence exp(-d / spacing)."""
+    manifest = json.loads((bundle / "manifest.json").read_text())
+    table = np.load(bundle / "kpts_mapping" / "kpts_mapping.npy")
+    kp = json.loads((bundle / "keypoints.json").read_text())
+    assert kp["source"] == "keypoints3d" and kp["names_source"] == "keypoints3d" and kp["names"] == points["names"]
+    cars = {c["name"]: c for c in manifest["cars"]}
+    meshes, pts = [], []
+    for name in sorted(cars):
+        V, F = read_obj(bundle / cars[name]["mesh"])
+        fr = cars[name]["conversion"]["preparation"]["frame"]
+        P = np.array([p if p is not None else [np.nan] * 3 for p in points["models"][name]], dtype=float)
+        meshes.append(V)
+        pts.append(fr["scale"] * P @ np.array(fr["rotation"]).T + np.array(fr["translation"]))
+    edges = {tuple(sorted((int(a), int(b)))) for f in F for a, b in ((f[0], f[1]), (f[1], f[2]), (f[2], f[0]))}
+    e = np.array(sorted(edges))
+    spacing = np.mean([np.linalg.norm(V[e[:, 0]] - V[e[:, 1]], axis=1).mean() for V in meshes])
+    top = table.shape[1]
+    for k in range(66):
+        votes, dist = {}, {}
+        for V, P in zip(meshes, pts):
+            if np.isnan(P[k]).any():
+                continue
+            d = np.linalg.norm(V - P[k], axis=1)
+            v = int(np.argmin(d))
+            votes[v] = votes.get(v, 0) + 1
+            dist.setdefault(v, []).append(d[v])
+        ranked = sorted(votes, key=lambda v: (-votes[v], np.mean(dist[v]), v))[:top]
+        expect = [[v, votes[v]] for v in ranked] + [[-1, 0]] * (top - len(ranked))
+        assert table[k].tolist() == expect, (k, table[k].tolist(), expect)
+        lm = ranked[0]
+        d = np.mean([np.linalg.norm(V[lm] - P[k]) for V, P in zip(meshes, pts) if not np.isnan(P[k]).any()])
+        assert abs(kp["confidence"][k] - np.exp(-d / spacing)) < 1e-9, (k, kp["confidence"][k], d, spacing)
+    assert abs(kp["details"]["spacing_mm"] - 1000 * spacing) < 1e-6
+    # Exact points on exactly symmetric meshes: every right/left pair is found.
+    names = kp["names"]
+    swap = lambda s: s.replace("right", "\0").replace("left", "right").replace("\0", "left")
+    wrong = [(names[a], names[b]) for a, b in kp["flip_pairs"] if swap(names[a]) != names[b]]
+    assert len(kp["flip_pairs"]) == 33 and not wrong, (len(kp["flip_pairs"]), wrong)
+
+
 def main():
     gsnet = SHARED / "reference" / "gsnet-release"
     with tempfile.TemporaryDirectory(prefix="shapekit-schema-") as t:
@@ -167,6 +219,31 @@ def main():
         assert np.median(d["agreement"]) > 0.3, d["agreement"]  # two sets of similar cars agree
         man2 = json.loads((bundle2 / "manifest.json").read_text())
         assert man2["inputs"]["annotations"] is None and man2["inputs"]["landmarks_from"]
+
+        # Landmarks from 3D keypoints: the second set's exact keypoints (synth's keypoints3d.json, each car's
+        # in its CAD frame), one unknown; the conversions come from bundle2 (--from-shards), so this is fast.
+        k3 = json.loads((inp2 / "keypoints3d.json").read_text())
+        first = sorted(k3["models"])[0]
+        k3["models"][first][4] = None
+        (inp2 / "k3.json").write_text(json.dumps(k3))
+        bundle3 = tmp / "bundle3"
+        build3 = ["build", "--cad", inp2 / "car_models_json", "--models", inp2 / "car_models.csv", "--out", bundle3,
+                  "--schedule", "quick", "--eval", "quick", "--clusters", 2, "--quiet", "--from-shards", bundle2]
+        run(*build3, "--keypoints3d", inp2 / "k3.json")
+        validate_schemas(bundle3)
+        assert ": ok (" in run("validate", bundle3).stdout
+        check_keypoints3d(bundle3, k3)
+        man3 = json.loads((bundle3 / "manifest.json").read_text())
+        assert man3["inputs"]["keypoints3d"]["path"].endswith("k3.json") and man3["landmarks"] is None
+        assert man3["landmarks_keypoints3d"]["keypoints"][4]["models_with_point"] == 3
+        # One landmark source only, and a bad file stops the build before any work, naming the file.
+        r = run(*build3, "--keypoints3d", inp2 / "k3.json", "--annotations", inp / "keypoints_vote.json", check=False)
+        assert r.returncode == 1 and "--keypoints3d and --annotations/--intrinsics cannot be combined" in r.stderr, r.stderr
+        k3["models"][first] = k3["models"][first][:65]
+        (inp2 / "bad.json").write_text(json.dumps(k3))
+        r = run(*build3, "--keypoints3d", inp2 / "bad.json", check=False)
+        assert r.returncode == 1 and f"'{inp2 / 'bad.json'}': model '{first}': 65 points" in r.stderr, r.stderr
+
         if (gsnet / "kpts_mapping" / "kpts_mapping.npy").exists():
             # GSNet's release is on SoftRas's sphere: other faces, so its vertex ids mean other points here.
             r = run(*build2, "--landmarks-from", gsnet, check=False)

@@ -131,7 +131,7 @@ TEST(Synth, DeterministicForASeed) {
   shape::write_synth_dataset(b.path(), o);
   o.seed = 2;
   shape::write_synth_dataset(c.path(), o);
-  for (const char* f : {"car_models.csv", "camera_intrinsic.json", "keypoints_vote.json",
+  for (const char* f : {"car_models.csv", "camera_intrinsic.json", "keypoints_vote.json", "keypoints3d.json",
                         "car_models_json/synth-suv-02.json"})
     EXPECT_EQ(slurp(a / f), slurp(b / f)) << f;
   EXPECT_NE(slurp(a / "keypoints_vote.json"), slurp(c / "keypoints_vote.json"));
@@ -156,7 +156,7 @@ TEST(Synth, Cli) {
   const auto r = shape::test::run_cli("synth --out '" + (dir / "set").string() + "' --cars 3 --instances 2");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("wrote 3 cars"), std::string::npos) << r.output;
-  for (const char* f : {"car_models.csv", "camera_intrinsic.json", "keypoints_vote.json"})
+  for (const char* f : {"car_models.csv", "camera_intrinsic.json", "keypoints_vote.json", "keypoints3d.json"})
     EXPECT_TRUE(fs::is_regular_file(dir / "set" / f)) << f;
   EXPECT_EQ(std::distance(fs::directory_iterator(dir / "set" / "car_models_json"), fs::directory_iterator()),
             3);

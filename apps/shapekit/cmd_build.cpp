@@ -82,6 +82,9 @@ shapekit::Command cmd(
       app.add_option("--landmarks-from", b.landmarks_from,
                      "take the landmark table from this bundle (same template topology) instead of voting; "
                      "no annotations needed");
+      app.add_option("--keypoints3d", b.keypoints3d,
+                     "take the landmarks from 66 3D points per CAD model (JSON, docs/landmarks.md) instead "
+                     "of voting: the converted vertices nearest to them");
       app.add_option("--gsnet", b.gsnet, "GSNet release folder to compare with (evaluation and landmarks)");
       app.add_option("--shard", o->shard, "convert and evaluate only slice i of n (i/n), then stop");
       app.add_option("--from-shards", b.from_shards, "shard bundles whose finished cars to gather")

@@ -19,6 +19,7 @@
 #include "libshape/io/read_mesh.h"
 #include "libshape/io/write_mesh.h"
 #include "libshape/landmarks/keypoint_semantics.h"
+#include "libshape/landmarks/keypoints3d.h"
 #include "libshape/landmarks/kpts_mapping.h"
 #include "libshape/landmarks/landmark_job.h"
 #include "libshape/landmarks/transfer_landmarks.h"
@@ -597,6 +598,67 @@ void transfer_landmarks_step(Build& b, const MeshSet& set) {
   b.log.end_step(b.manifest.timings["landmarks_s"]);
 }
 
+// The landmark table selected from 3D keypoints given per CAD model (landmarks/keypoints3d.h), each model's
+// points mapped into the bundle frame by its conversion's frame → kpts_mapping/kpts_mapping.npy,
+// keypoints.json, landmarks.json.
+void keypoints3d_step(Build& b, const MeshSet& set) {
+  const auto t0 = Clock::now();
+  b.log.begin_step("landmarks", 0);
+  const fs::path& file = b.opt.keypoints3d;
+  std::map<std::string, const CarRecord*> by_name;
+  for (const auto& c : b.manifest.cars) by_name[c.name] = &c;
+  nlohmann::json frames = nlohmann::json::object();
+  for (const std::string& name : set.names) frames[name] = by_name.at(name)->conversion->preparation.frame;
+  const std::string key = step_key({{"step", "landmarks_keypoints3d"},
+                                    {"version", b.version},
+                                    {"meshes", mesh_hashes(b)},
+                                    {"frames", frames},
+                                    {"template", b.templ_sha},
+                                    {"top", b.opt.vote.top},
+                                    {"keypoints3d", b.manifest.inputs.keypoints3d->sha256}});
+  Source how;
+  const Keypoints3dRecord rec = b.run_cached<Keypoints3dRecord>(
+      "landmarks", key,
+      [&] {
+        const Keypoints3dFile in = read_keypoints3d(file);
+        const std::vector<Eigen::MatrixXd> meshes = set_vertices(set);
+        std::vector<CanonicalFrame> car_frames;
+        for (const std::string& name : set.names)
+          car_frames.push_back(by_name.at(name)->conversion->preparation.frame);
+        const std::vector<Eigen::MatrixXd> points = keypoints3d_in_bundle_frame(in, file, set.names, car_frames);
+        const Keypoints3dSelection sel = select_keypoints3d(meshes, points, set.F, b.opt.vote.top, file.string());
+        LandmarkVote table;
+        for (const auto& c : sel.table) table.keypoints.push_back({c, 0, 0});
+        write_kpts_mapping(b.opt.out / "kpts_mapping" / "kpts_mapping.npy", table, b.opt.vote.top);
+        const KeypointRecord k = keypoints3d_keypoint_record(in, b.manifest.inputs.keypoints3d->path, sel, meshes,
+                                                                 b.mirror.vertex);
+        write_keypoint_record(b.opt.out / "keypoints.json", k);
+        Keypoints3dRecord r;
+        r.file = b.manifest.inputs.keypoints3d->path;
+        r.sha256 = b.manifest.inputs.keypoints3d->sha256;
+        r.frame_rule = keypoints3d_frame_rule();
+        r.models = set.names;
+        r.top = b.opt.vote.top;
+        r.spacing_mm = sel.spacing_mm;
+        r.confidence_rule = keypoints3d_confidence_rule();
+        r.shared_vertices = sel.shared_vertices;
+        r.keypoints = sel.keypoints;
+        r.summary = keypoint_summary(k);
+        write_text_atomically(b.opt.out / "landmarks.json", nlohmann::json(r).dump(2) + "\n");
+        return std::make_pair(
+            std::vector<std::string>{"kpts_mapping/kpts_mapping.npy", "keypoints.json", "landmarks.json"}, r);
+      },
+      how);
+  b.manifest.landmarks_keypoints3d = rec;
+  b.manifest.keypoints = rec.summary;
+  for (const auto& f : {"kpts_mapping/kpts_mapping.npy", "landmarks.json", "keypoints.json"})
+    b.bundle_files.push_back(f);
+  b.manifest.timings["landmarks_s"] = seconds_since(t0);
+  b.log.note(std::string(how != Source::Computed ? "landmarks done before, skipped" : "landmarks selected") +
+             " from the 3D keypoints of " + file.string());
+  b.log.end_step(b.manifest.timings["landmarks_s"]);
+}
+
 // Whether the runtime loads the bundle, said in the manifest rather than left for a training job to find.
 void runtime_check(Build& b) {
   RuntimeCheck check;
@@ -663,9 +725,22 @@ void validate_build_options(const BuildOptions& opt) {
   if (!fs::is_regular_file(opt.models))
     throw Error("'" + opt.models.string() + "': car models file not found");
   if (!fs::is_directory(opt.cad_dir)) throw Error("'" + opt.cad_dir.string() + "': CAD folder not found");
+  const bool annotated = !opt.annotations.empty() || !opt.intrinsics.empty();
+  if (!opt.keypoints3d.empty() && !opt.landmarks_from.empty())
+    throw Error("--keypoints3d and --landmarks-from cannot be combined: give one source of the landmark table");
+  if ((!opt.keypoints3d.empty() || !opt.landmarks_from.empty()) && annotated)
+    throw Error(std::string(opt.keypoints3d.empty() ? "--landmarks-from" : "--keypoints3d") +
+                " and --annotations/--intrinsics cannot be combined: the landmark table comes from one source");
   if (!opt.landmarks_from.empty() && !fs::is_directory(opt.landmarks_from / "kpts_mapping"))
     throw Error("'" + opt.landmarks_from.string() + "': --landmarks-from is not a bundle (no kpts_mapping/)");
-  if (!shard && opt.landmarks_from.empty())
+  if (!opt.keypoints3d.empty()) {
+    if (!fs::is_regular_file(opt.keypoints3d))
+      throw Error("'" + opt.keypoints3d.string() + "': 3D keypoints file not found");
+    std::vector<std::string> names;
+    for (const CarModel& m : read_car_models(opt.models)) names.push_back(m.name);
+    check_keypoints3d_models(read_keypoints3d(opt.keypoints3d), opt.keypoints3d, names);
+  }
+  if (!shard && opt.landmarks_from.empty() && opt.keypoints3d.empty())
     for (const auto& p : {opt.annotations, opt.intrinsics})
       if (p.empty() || !fs::is_regular_file(p))
         throw Error("'" + p.string() + "': annotations and intrinsics files are required for a full build");
@@ -746,11 +821,13 @@ BuildSummary build_bundle(const BuildOptions& opt, ProgressLog& log) {
     if (!names.count(fs::path(rel).stem().string()) && fs::path(rel).extension() == ".obj")
       fs::remove(opt.out / rel);
 
-  if (opt.landmarks_from.empty()) {
+  if (!opt.landmarks_from.empty()) {
+    b.manifest.inputs.landmarks_from = absolute_path(opt.landmarks_from);
+  } else if (!opt.keypoints3d.empty()) {
+    b.manifest.inputs.keypoints3d = input_entry(opt.keypoints3d);
+  } else {
     b.manifest.inputs.annotations = input_entry(opt.annotations);
     b.manifest.inputs.intrinsics = input_entry(opt.intrinsics);
-  } else {
-    b.manifest.inputs.landmarks_from = absolute_path(opt.landmarks_from);
   }
   MeshSet set;
   Clustering clustering;
@@ -759,10 +836,12 @@ BuildSummary build_bundle(const BuildOptions& opt, ProgressLog& log) {
   if (opt.until == "cluster") return {b.manifest, b.manifest.run, false};
   pca_step(b, cluster_key, set, clustering);
   if (opt.until == "pca") return {b.manifest, b.manifest.run, false};
-  if (opt.landmarks_from.empty())
-    landmarks_step(b, set);
-  else
+  if (!opt.landmarks_from.empty())
     transfer_landmarks_step(b, set);
+  else if (!opt.keypoints3d.empty())
+    keypoints3d_step(b, set);
+  else
+    landmarks_step(b, set);
   runtime_check(b);
   return write_manifest(b, true);
 }

@@ -10,7 +10,8 @@
 //               pca_components/, basis.json
 //   landmarks   the 66-keypoint vote (landmarks/landmark_job.h) → kpts_mapping/, landmarks.json, and the
 //               table's names, flip pairs and confidence (landmarks/keypoint_semantics.h) → keypoints.json;
-//               or, with landmarks_from, another bundle's table transferred (landmarks/transfer_landmarks.h)
+//               or, with landmarks_from, another bundle's table transferred (landmarks/transfer_landmarks.h);
+//               or, with keypoints3d, the vertices nearest given 3D keypoints (landmarks/keypoints3d.h)
 //   (template)  the template's left/right vertex map (template/mirror_record.h) → mirror.npy
 //   manifest    manifest.json: inputs with content hashes, every parameter, tool version, template hash,
 //               per-car metrics (IoU, surface distances, cluster, LOO error), per-cluster figures, landmark
@@ -72,6 +73,10 @@ struct BuildOptions {
   // confidence per landmark (landmarks/transfer_landmarks.h) instead of the vote; annotations and
   // intrinsics are then not needed.
   std::filesystem::path landmarks_from;
+  // With keypoints3d (a file of 66 3D points per CAD model, landmarks/keypoints3d.h): the landmark table
+  // selected from those points instead of the vote. Exclusive with landmarks_from and with annotations and
+  // intrinsics.
+  std::filesystem::path keypoints3d;
   std::filesystem::path gsnet;  // optional GSNet release folder to compare with (evaluation and landmarks)
   int shard_index = 0, shard_count = 1;
   std::vector<std::filesystem::path> from_shards;
@@ -92,11 +97,14 @@ struct BuildSummary {
 
 // Checks every option and input before any work: shard i/n, shards combined with from_shards, the frame
 // options (mesh/canonical_frame.h, check_frame_options), the face budget and hole size, the input files and
-// folders (annotations and intrinsics for a full build without landmarks_from, the landmarks_from bundle,
-// shard bundles, the GSNet folder), the landmark split (all, a or b), import_only without from_shards,
-// mark_failed without a shard, until (empty, cluster or pca; not with a shard), the options of every step
-// (deform, evaluation, clustering with k no more than the cars, PCA, vote, robust vote), threads, and that
-// `out` can be created and written. Throws shape::Error naming the option or file.
+// folders (annotations and intrinsics for a full build without landmarks_from or keypoints3d, the
+// landmarks_from bundle, the keypoints3d file read in full and its models checked against car_models.csv
+// (read_keypoints3d, check_keypoints3d_models), shard bundles, the GSNet folder), that at most one landmark
+// source is given (annotations or intrinsics, landmarks_from, keypoints3d), the landmark split (all, a or
+// b), import_only without from_shards, mark_failed without a shard, until (empty, cluster or pca; not with a
+// shard), the options of every step (deform, evaluation, clustering with k no more than the cars, PCA, vote,
+// robust vote), threads, and that `out` can be created and written. Throws shape::Error naming the option
+// or file.
 void validate_build_options(const BuildOptions& options);
 
 // Runs the build. Throws shape::Error on bad options (validate_build_options), on a CAD model listed in

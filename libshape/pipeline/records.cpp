@@ -95,6 +95,7 @@ void to_json(nlohmann::json& j, const Manifest& m) {
        {"inputs", m.inputs},       {"params", m.params},
        {"cars", m.cars},           {"clusters", m.clusters},
        {"landmarks", m.landmarks}, {"landmarks_transfer", m.landmarks_transfer},
+       {"landmarks_keypoints3d", m.landmarks_keypoints3d},
        {"keypoints", m.keypoints}, {"files", m.files},
        {"timings", m.timings},     {"run", m.run},
        {"shard", m.shard},         {"runtime", m.runtime}};
@@ -113,6 +114,7 @@ void from_json(const nlohmann::json& j, Manifest& m) {
   j.at("clusters").get_to(m.clusters);
   j.at("landmarks").get_to(m.landmarks);
   j.at("landmarks_transfer").get_to(m.landmarks_transfer);
+  j.at("landmarks_keypoints3d").get_to(m.landmarks_keypoints3d);
   j.at("keypoints").get_to(m.keypoints);
   j.at("files").get_to(m.files);
   j.at("timings").get_to(m.timings);

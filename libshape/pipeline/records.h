@@ -27,6 +27,7 @@
 #include "libshape/deform/deform_options_json.h"
 #include "libshape/eval/eval_json.h"
 #include "libshape/landmarks/keypoint_semantics.h"
+#include "libshape/landmarks/keypoints3d.h"
 #include "libshape/landmarks/landmarks_record.h"
 #include "libshape/mesh/prepare_cad.h"
 #include "libshape/pca/pca_options_json.h"
@@ -142,12 +143,14 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(TemplateRecord, path, sha256, vertices, faces
 struct BuildInputs {
   std::string cad_dir;
   InputFile models;
-  std::optional<InputFile> annotations, intrinsics;  // absent in a shard's manifest and with landmarks_from
-  std::optional<std::string> landmarks_from;         // the bundle whose landmark table was transferred
+  // annotations, intrinsics: absent in a shard's manifest and with landmarks_from or keypoints3d
+  std::optional<InputFile> annotations, intrinsics;
+  std::optional<std::string> landmarks_from;  // the bundle whose landmark table was transferred
+  std::optional<InputFile> keypoints3d;       // the 3D keypoints file the table was selected from
   std::optional<std::string> gsnet;
 };
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(BuildInputs, cad_dir, models, annotations, intrinsics, landmarks_from,
-                                   gsnet)
+                                   keypoints3d, gsnet)
 
 struct LandmarkParams {
   VoteOptions vote;
@@ -233,6 +236,7 @@ struct Manifest {
   std::vector<ClusterSummary> clusters;      // empty for a shard
   std::optional<LandmarksRecord> landmarks;  // the vote's (landmarks.json); absent for a shard
   std::optional<LandmarkTransferRecord> landmarks_transfer;  // instead, with --landmarks-from
+  std::optional<Keypoints3dRecord> landmarks_keypoints3d;    // instead, with --keypoints3d
   std::optional<KeypointSummary> keypoints;                  // keypoints.json in short; absent for a shard
   std::map<std::string, std::string> files;                  // bundle file (relative) → sha256
   std::map<std::string, double> timings;                     // step → seconds ("convert_s", ..., "total_s")

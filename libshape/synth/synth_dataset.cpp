@@ -167,6 +167,19 @@ SynthSummary write_synth_dataset(const std::filesystem::path& dir, const SynthOp
       {"categories", categories}};
   write_text_atomically(dir / "keypoints_vote.json", doc.dump() + "\n");
 
+  // The same keypoints in 3D, each car's in its CAD file's own frame (`shapekit build --keypoints3d`).
+  nlohmann::json models = nlohmann::json::object();
+  for (const ProceduralCar& car : cars) {
+    nlohmann::json pts = nlohmann::json::array();
+    for (int k = 0; k < car.keypoints.rows(); ++k)
+      pts.push_back({round_to(car.keypoints(k, 0), 1e-6), round_to(car.keypoints(k, 1), 1e-6),
+                     round_to(car.keypoints(k, 2), 1e-6)});
+    models[car.name] = pts;
+  }
+  write_text_atomically(dir / "keypoints3d.json",
+                        nlohmann::json{{"frame", "cad"}, {"names", keypoint_names()}, {"models", models}}.dump() +
+                            "\n");
+
   summary.cars = o.cars;
   summary.images = n_images;
   summary.annotations = total;

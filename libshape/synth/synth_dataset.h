@@ -10,6 +10,8 @@
 //                                   known poses, its 66 keypoints projected with render/pose_projection.h,
 //                                   visibility from a depth test against the car's own mesh
 //                                   (landmarks/visible_vertices.h), coordinates with Gaussian pixel noise
+//   DIR/keypoints3d.json            the same 66 keypoints of every car in 3D, exact, in its CAD's frame
+//                                   (landmarks/keypoints3d.h: `shapekit build --keypoints3d`)
 //
 // Bodies cycle through sedan, hatchback, SUV and pickup (synth_body), so the default dozen makes four groups
 // of three, as many as GSNet's four clusters. Deterministic for a given seed (its own generator, no
