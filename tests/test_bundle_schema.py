@@ -1,8 +1,9 @@
 """The bundle's self-description: a small synthetic build (4 cars, quick schedule) must satisfy the JSON
 Schemas in data/schema/ (manifest.json, keypoints.json, clusters.json), `shapekit validate` must pass it and
 GSNet's release, and must name each deliberately broken copy's problem in a line of its own. Also: the
-derived flip pairs agree with the synthetic set's names (left <-> right), and the robust vote rejects an
-annotation turned upside down. Exit 77 (skip) without numpy/jsonschema or the CLI."""
+derived flip pairs agree with the synthetic set's names (left <-> right), the robust vote rejects an
+annotation turned upside down, a table transferred with --landmarks-from, and one selected from 3D keypoints
+with --keypoints3d (recomputed here in numpy). Exit 77 (skip) without numpy/jsonschema or the CLI."""
 import json
 import os
 import pathlib
@@ -133,11 +134,10 @@ def main():
         swap = lambda s: s.replace("right", "\0").replace("left", "right").replace("\0", "left")
         wrong = [(names[a], names[b]) for a, b in kp["flip_pairs"] if swap(names[a]) != names[b]]
         assert kp["pairs_method"] == "mirror_map"
-        # 4 cars on the quick schedule: points that nearly coincide on the body (rear-window top corner and
-        # C-pillar top; rear wheel hub and rear door bottom; inner taillight and plate bottom) may swap
-        # partners, each swap naming two pairs wrong, and keypoints near the plane may pair with themselves; the
-        # 12-car demo set pairs all as named (docs/landmarks.md).
-        assert len(kp["flip_pairs"]) >= 30 and len(wrong) <= 4, (len(kp["flip_pairs"]), wrong)
+        # 4 cars on the quick schedule (few, noisy votes): no pair is named wrong; the two mirror tips, 0.36 m
+        # apart with votes on both sides of the plane, pair with themselves (docs/landmarks.md).
+        on_plane = [names[k] for k in range(66) if kp["partner"][k] == k]
+        assert not wrong and len(on_plane) <= 2 and len(kp["flip_pairs"]) >= 32, (len(kp["flip_pairs"]), wrong, on_plane)
 
         # The runtime returns names, pairs, confidence and the mirror map (Python bindings, where built).
         try:

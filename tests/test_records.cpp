@@ -163,6 +163,25 @@ TEST(Records, RoundTrips) {
   transferred.landmarks_transfer =
       shape::LandmarkTransferRecord{"/bundle", "fff", *m.keypoints, json{{"shift_mm", {1.5, 2}}}};
   expect_round_trip(transferred);
+
+  shape::Manifest from_points = m;
+  from_points.landmarks.reset();
+  from_points.inputs.annotations.reset();
+  from_points.inputs.keypoints3d = shape::InputFile{"/k3.json", "999"};
+  shape::Keypoints3dRecord k3;
+  k3.file = "/k3.json";
+  k3.sha256 = "999";
+  k3.frame_rule = shape::keypoints3d_frame_rule();
+  k3.models = {"a"};
+  k3.spacing_mm = 120.5;
+  k3.confidence_rule = shape::keypoints3d_confidence_rule();
+  k3.shared_vertices = {{3, 7}};
+  k3.keypoints = {shape::Keypoint3dFigures{7, 12, 2, 1, shape::LandmarkRunnerUp{13, 1}, 3, 40.5, 30.25, 0.7, {3}}};
+  k3.summary = *m.keypoints;
+  from_points.landmarks_keypoints3d = k3;
+  expect_round_trip(from_points);
+  expect_every_key_required<shape::Keypoints3dRecord>(json(k3));
+  expect_every_key_required<shape::Keypoint3dFigures>(json(k3.keypoints[0]));
 }
 
 // NaN ("not measured") is written as null and read back as NaN, in every record that holds one.

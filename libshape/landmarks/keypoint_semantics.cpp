@@ -75,38 +75,64 @@ FlipPairs derive_flip_pairs(const std::vector<Eigen::MatrixXd>& meshes,
   for (int k = 0; k < K; ++k)
     for (const auto& c : candidates[k]) present[k] = present[k] || c.votes > 0;
 
+  // Per keypoint its vote weights (summing to 1) over its candidates.
+  std::vector<std::vector<std::pair<int, double>>> dist(K);
+  for (int k = 0; k < K; ++k) {
+    double total = 0;
+    for (const auto& c : candidates[k])
+      if (c.votes > 0) total += static_cast<double>(c.votes);
+    for (const auto& c : candidates[k])
+      if (c.votes > 0) dist[k].push_back({c.vertex, static_cast<double>(c.votes) / total});
+  }
+  // E|A − B| for A, B drawn independently from the weighted points (a, wa) and (b, wb).
+  auto expected_distance = [](const Eigen::MatrixXd& a, const Eigen::VectorXd& wa, const Eigen::MatrixXd& b,
+                              const Eigen::VectorXd& wb) {
+    double e = 0;
+    for (Eigen::Index i = 0; i < a.rows(); ++i)
+      for (Eigen::Index j = 0; j < b.rows(); ++j) e += wa(i) * wb(j) * (a.row(i) - b.row(j)).norm();
+    return e;
+  };
+
   Eigen::MatrixXd cost = Eigen::MatrixXd::Zero(K, K);
   Eigen::MatrixXi nearest_votes = Eigen::MatrixXi::Zero(K, K);
-  std::vector<Eigen::RowVector3d> p(K), q(K);
+  std::vector<Eigen::MatrixXd> X(K), M(K);  // per keypoint: its candidates' positions, their mirror images
+  std::vector<Eigen::VectorXd> w(K);
+  std::vector<double> spread_x(K), spread_m(K);
+  Eigen::MatrixXd d(K, K);
   for (const auto& V : meshes) {
     const double plane = 0.5 * (V.col(0).minCoeff() + V.col(0).maxCoeff());
     for (int k = 0; k < K; ++k) {
       if (!present[k]) continue;
-      Eigen::RowVector3d sp = Eigen::RowVector3d::Zero(), sq = Eigen::RowVector3d::Zero();
-      double w = 0;
-      for (const auto& c : candidates[k]) {
-        if (c.votes <= 0) continue;
-        sp += static_cast<double>(c.votes) * V.row(c.vertex);
-        if (mirror.size())
-          sq += static_cast<double>(c.votes) * V.row(mirror(c.vertex));
-        else
-          sq += static_cast<double>(c.votes) *
-                Eigen::RowVector3d(2 * plane - V(c.vertex, 0), V(c.vertex, 1), V(c.vertex, 2));
-        w += static_cast<double>(c.votes);
+      const Eigen::Index m = static_cast<Eigen::Index>(dist[k].size());
+      X[k].resize(m, 3);
+      M[k].resize(m, 3);
+      w[k].resize(m);
+      for (Eigen::Index i = 0; i < m; ++i) {
+        const int v = dist[k][i].first;
+        X[k].row(i) = V.row(v);
+        M[k].row(i) = mirror.size() ? Eigen::RowVector3d(V.row(mirror(v)))
+                                    : Eigen::RowVector3d(2 * plane - V(v, 0), V(v, 1), V(v, 2));
+        w[k](i) = dist[k][i].second;
       }
-      p[k] = sp / w;
-      q[k] = sq / w;
+      spread_x[k] = expected_distance(X[k], w[k], X[k], w[k]);
+      spread_m[k] = expected_distance(M[k], w[k], M[k], w[k]);
     }
+    // d(k, j): half the energy distance between k's mirrored candidates and j's, ≥ 0, = 0 only for equal
+    // distributions, and |mirror(p_k) − p_j| when both are single points.
+    for (int k = 0; k < K; ++k)
+      for (int j = 0; j < K; ++j)
+        d(k, j) = present[k] && present[j]
+                      ? std::max(0.0, expected_distance(M[k], w[k], X[j], w[j]) - 0.5 * spread_m[k] -
+                                          0.5 * spread_x[j])
+                      : INFINITY;
     for (int k = 0; k < K; ++k) {
       if (!present[k]) continue;
       int best = -1;
       double best_d = INFINITY;
       for (int j = 0; j < K; ++j) {
         if (!present[j]) continue;
-        const double d = (q[k] - p[j]).norm();
-        cost(k, j) += 0.5 * d;
-        cost(j, k) += 0.5 * d;
-        if (d < best_d) best_d = d, best = j;
+        cost(k, j) += 0.5 * (d(k, j) + d(j, k));
+        if (d(k, j) < best_d) best_d = d(k, j), best = j;
       }
       ++nearest_votes(k, best);
     }

@@ -7,13 +7,20 @@
 // does), else from ApolloCar3D's list in data/apollocar3d_keypoints.json (compiled in: its annotation file
 // leaves the names empty).
 //
-// Flip pairs are derived, not copied. Each keypoint's position on a converted car is the vote-weighted mean
-// of its candidate vertices (the kpts_mapping table's top entries); its mirror image is the same mean over
-// the candidates' mirror vertices (the template's mirror map), or, without one, its reflection about the
-// car's plane x = (min x + max x) / 2. The cost of pairing k and j is the mean over cars of
-// (|mirror(p_k) − p_j| + |mirror(p_j) − p_k|) / 2 (j = k: a keypoint on the plane); pairs are taken
-// cheapest first while both keypoints are free (a greedy perfect matching), so every keypoint gets a partner
-// or itself. `agreement` says how often that partner is also the nearest keypoint car by car.
+// Flip pairs are derived, not copied. On each converted car a keypoint is where its votes are: the
+// distribution of its candidate vertices (the kpts_mapping table's entries) weighted by their votes; its
+// mirror image is the same distribution over the candidates' mirror vertices (the template's mirror map),
+// or, without one, reflected about the car's plane x = (min x + max x) / 2. Keypoints k and j are compared
+// by half the energy distance between k's mirrored distribution P and j's distribution Q,
+//   d(k, j) = E|P − Q| − (E|P − P'| + E|Q − Q'|) / 2   (P, P' ~ P and Q, Q' ~ Q independent),
+// which is 0 exactly when the two distributions are equal, grows with how far apart they lie, and is
+// |mirror(p_k) − p_j| for single points. Unlike the distance between the distributions' means, it is not
+// pulled by a few far-off votes (a 2D keypoint voting for a vertex that projects near it but lies elsewhere
+// on the car), and unlike the landmark vertex alone it uses all the evidence (docs/landmarks.md compares
+// the three). The cost of pairing k and j is the mean over cars of (d(k, j) + d(j, k)) / 2 (j = k: a
+// keypoint on the plane, whose distribution is its own mirror image); pairs are taken cheapest first while
+// both keypoints are free (a greedy perfect matching), so every keypoint gets a partner or itself.
+// `agreement` says how often that partner is also the keypoint nearest (smallest d) car by car.
 #include <array>
 #include <filesystem>
 #include <string>
