@@ -555,6 +555,34 @@ void landmarks_step(Build& b, const MeshSet& set) {
   b.log.end_step(b.manifest.timings["landmarks_s"]);
 }
 
+// The files of a landmark table that was not voted (transferred, or from 3D keypoints), all relative to the
+// bundle: the table, keypoints.json and landmarks.json.
+const std::vector<std::string> kGivenTableFiles = {"kpts_mapping/kpts_mapping.npy", "keypoints.json",
+                                                   "landmarks.json"};
+
+// Writes those files: `table` as kpts_mapping.npy with `top` candidates per keypoint, `keypoints`, and
+// `record` as landmarks.json. Returns what run_cached wants: the files and the record.
+template <typename Record>
+std::pair<std::vector<std::string>, Record> write_given_table(
+    const Build& b, const std::vector<std::vector<LandmarkCandidate>>& table, int top,
+    const KeypointRecord& keypoints, const Record& record) {
+  LandmarkVote vote;
+  for (const auto& c : table) vote.keypoints.push_back({c, 0, 0});
+  write_kpts_mapping(b.opt.out / kGivenTableFiles[0], vote, top);
+  write_keypoint_record(b.opt.out / kGivenTableFiles[1], keypoints);
+  write_text_atomically(b.opt.out / kGivenTableFiles[2], nlohmann::json(record).dump(2) + "\n");
+  return {kGivenTableFiles, record};
+}
+
+// The manifest's side of such a step: its keypoint summary, its files, its time and a line of progress.
+void finish_given_table(Build& b, const KeypointSummary& summary, Clock::time_point t0, const std::string& note) {
+  b.manifest.keypoints = summary;
+  for (const auto& f : kGivenTableFiles) b.bundle_files.push_back(f);
+  b.manifest.timings["landmarks_s"] = seconds_since(t0);
+  b.log.note(note);
+  b.log.end_step(b.manifest.timings["landmarks_s"]);
+}
+
 // The landmark table of another bundle of the same topology, carried over with a confidence per landmark
 // (landmarks/transfer_landmarks.h) → kpts_mapping/kpts_mapping.npy, keypoints.json, landmarks.json.
 void transfer_landmarks_step(Build& b, const MeshSet& set) {
@@ -574,28 +602,18 @@ void transfer_landmarks_step(Build& b, const MeshSet& set) {
       "landmarks", key,
       [&] {
         const LandmarkTransfer t = transfer_landmarks(from, set_vertices(set), b.TF, b.mirror.vertex);
-        LandmarkVote table;
-        for (const auto& c : t.table) table.keypoints.push_back({c, 0, 0});
         int top = 1;
         for (const auto& c : t.table) top = std::max(top, static_cast<int>(c.size()));
-        write_kpts_mapping(b.opt.out / "kpts_mapping" / "kpts_mapping.npy", table, top);
-        write_keypoint_record(b.opt.out / "keypoints.json", t.record);
-        const LandmarkTransferRecord r{*b.manifest.inputs.landmarks_from, t.source_faces_sha256,
-                                       keypoint_summary(t.record), t.record.details};
-        write_text_atomically(b.opt.out / "landmarks.json", nlohmann::json(r).dump(2) + "\n");
-        return std::make_pair(
-            std::vector<std::string>{"kpts_mapping/kpts_mapping.npy", "keypoints.json", "landmarks.json"}, r);
+        return write_given_table(b, t.table, top, t.record,
+                                 LandmarkTransferRecord{*b.manifest.inputs.landmarks_from, t.source_faces_sha256,
+                                                        keypoint_summary(t.record), t.record.details});
       },
       how);
   b.manifest.landmarks_transfer = rec;
-  b.manifest.keypoints = rec.keypoints;
-  for (const auto& f : {"kpts_mapping/kpts_mapping.npy", "landmarks.json", "keypoints.json"})
-    b.bundle_files.push_back(f);
-  b.manifest.timings["landmarks_s"] = seconds_since(t0);
-  b.log.note(
+  finish_given_table(
+      b, rec.keypoints, t0,
       std::string(how != Source::Computed ? "landmarks done before, skipped" : "landmarks transferred") +
-      " from " + from.string());
-  b.log.end_step(b.manifest.timings["landmarks_s"]);
+          " from " + from.string());
 }
 
 // The landmark table selected from 3D keypoints given per CAD model (landmarks/keypoints3d.h), each model's
@@ -627,12 +645,8 @@ void keypoints3d_step(Build& b, const MeshSet& set) {
           car_frames.push_back(by_name.at(name)->conversion->preparation.frame);
         const std::vector<Eigen::MatrixXd> points = keypoints3d_in_bundle_frame(in, file, set.names, car_frames);
         const Keypoints3dSelection sel = select_keypoints3d(meshes, points, set.F, b.opt.vote.top, file.string());
-        LandmarkVote table;
-        for (const auto& c : sel.table) table.keypoints.push_back({c, 0, 0});
-        write_kpts_mapping(b.opt.out / "kpts_mapping" / "kpts_mapping.npy", table, b.opt.vote.top);
         const KeypointRecord k = keypoints3d_keypoint_record(in, b.manifest.inputs.keypoints3d->path, sel, meshes,
-                                                                 b.mirror.vertex);
-        write_keypoint_record(b.opt.out / "keypoints.json", k);
+                                                             b.mirror.vertex);
         Keypoints3dRecord r;
         r.file = b.manifest.inputs.keypoints3d->path;
         r.sha256 = b.manifest.inputs.keypoints3d->sha256;
@@ -644,19 +658,14 @@ void keypoints3d_step(Build& b, const MeshSet& set) {
         r.shared_vertices = sel.shared_vertices;
         r.keypoints = sel.keypoints;
         r.summary = keypoint_summary(k);
-        write_text_atomically(b.opt.out / "landmarks.json", nlohmann::json(r).dump(2) + "\n");
-        return std::make_pair(
-            std::vector<std::string>{"kpts_mapping/kpts_mapping.npy", "keypoints.json", "landmarks.json"}, r);
+        return write_given_table(b, sel.table, b.opt.vote.top, k, r);
       },
       how);
   b.manifest.landmarks_keypoints3d = rec;
-  b.manifest.keypoints = rec.summary;
-  for (const auto& f : {"kpts_mapping/kpts_mapping.npy", "landmarks.json", "keypoints.json"})
-    b.bundle_files.push_back(f);
-  b.manifest.timings["landmarks_s"] = seconds_since(t0);
-  b.log.note(std::string(how != Source::Computed ? "landmarks done before, skipped" : "landmarks selected") +
-             " from the 3D keypoints of " + file.string());
-  b.log.end_step(b.manifest.timings["landmarks_s"]);
+  finish_given_table(
+      b, rec.summary, t0,
+      std::string(how != Source::Computed ? "landmarks done before, skipped" : "landmarks selected") +
+          " from the 3D keypoints of " + file.string());
 }
 
 // Whether the runtime loads the bundle, said in the manifest rather than left for a training job to find.
