@@ -56,6 +56,13 @@ std::vector<std::string> keypoint_names_for(const std::filesystem::path& annotat
   return apollocar3d_keypoint_names();
 }
 
+const std::string& flip_pairs_rule() {
+  static const std::string rule =
+      "vote distributions of the table candidates, mirrored by the mirror map or reflected; half energy "
+      "distance, symmetrised, mean over cars; greedy cheapest-first matching, self pairs allowed";
+  return rule;
+}
+
 FlipPairs derive_flip_pairs(const std::vector<Eigen::MatrixXd>& meshes,
                             const std::vector<std::vector<LandmarkCandidate>>& candidates,
                             const Eigen::VectorXi& mirror) {

@@ -56,6 +56,10 @@ struct FlipPairs {
 // template's mirror map (`mirror`, n entries, or empty for reflection). Throws shape::Error when meshes is
 // empty, a mesh's vertex count differs, a candidate vertex is outside [0, n), or mirror is neither empty
 // nor n entries.
+// derive_flip_pairs' rule in words: part of the cache key of every step that derives pairs, so that bundles
+// built with another rule (the candidates' means, before) are not reused.
+const std::string& flip_pairs_rule();
+
 FlipPairs derive_flip_pairs(const std::vector<Eigen::MatrixXd>& meshes,
                             const std::vector<std::vector<LandmarkCandidate>>& candidates,
                             const Eigen::VectorXi& mirror);

@@ -535,8 +535,11 @@ void landmarks_step(Build& b, const MeshSet& set) {
   b.bundle_files.push_back("landmarks.json");
   b.manifest.landmarks = rec;
 
-  const std::string kp_key = step_key(
-      {{"step", "keypoints"}, {"version", b.version}, {"landmarks", key}, {"template", b.templ_sha}});
+  const std::string kp_key = step_key({{"step", "keypoints"},
+                                       {"version", b.version},
+                                       {"landmarks", key},
+                                       {"template", b.templ_sha},
+                                       {"flip_pairs", flip_pairs_rule()}});
   Source kp_how;
   b.manifest.keypoints = b.run_cached<KeypointSummary>(
       "keypoints", kp_key,
@@ -593,6 +596,7 @@ void transfer_landmarks_step(Build& b, const MeshSet& set) {
   const fs::path src_kp = from / "keypoints.json";
   const std::string key = step_key({{"step", "landmarks_transfer"},
                                     {"version", b.version},
+                                    {"flip_pairs", flip_pairs_rule()},
                                     {"meshes", mesh_hashes(b)},
                                     {"template", b.templ_sha},
                                     {"table", fs::exists(src_table) ? sha256_file(src_table) : ""},
@@ -629,6 +633,7 @@ void keypoints3d_step(Build& b, const MeshSet& set) {
   for (const std::string& name : set.names) frames[name] = by_name.at(name)->conversion->preparation.frame;
   const std::string key = step_key({{"step", "landmarks_keypoints3d"},
                                     {"version", b.version},
+                                    {"flip_pairs", flip_pairs_rule()},
                                     {"meshes", mesh_hashes(b)},
                                     {"frames", frames},
                                     {"template", b.templ_sha},
