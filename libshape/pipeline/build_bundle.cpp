@@ -19,6 +19,7 @@
 #include "libshape/io/read_mesh.h"
 #include "libshape/io/write_mesh.h"
 #include "libshape/landmarks/keypoint_semantics.h"
+#include "libshape/landmarks/keypoints3d.h"
 #include "libshape/landmarks/kpts_mapping.h"
 #include "libshape/landmarks/landmark_job.h"
 #include "libshape/landmarks/transfer_landmarks.h"
@@ -534,8 +535,11 @@ void landmarks_step(Build& b, const MeshSet& set) {
   b.bundle_files.push_back("landmarks.json");
   b.manifest.landmarks = rec;
 
-  const std::string kp_key = step_key(
-      {{"step", "keypoints"}, {"version", b.version}, {"landmarks", key}, {"template", b.templ_sha}});
+  const std::string kp_key = step_key({{"step", "keypoints"},
+                                       {"version", b.version},
+                                       {"landmarks", key},
+                                       {"template", b.templ_sha},
+                                       {"flip_pairs", flip_pairs_rule()}});
   Source kp_how;
   b.manifest.keypoints = b.run_cached<KeypointSummary>(
       "keypoints", kp_key,
@@ -554,6 +558,34 @@ void landmarks_step(Build& b, const MeshSet& set) {
   b.log.end_step(b.manifest.timings["landmarks_s"]);
 }
 
+// The files of a landmark table that was not voted (transferred, or from 3D keypoints), all relative to the
+// bundle: the table, keypoints.json and landmarks.json.
+const std::vector<std::string> kGivenTableFiles = {"kpts_mapping/kpts_mapping.npy", "keypoints.json",
+                                                   "landmarks.json"};
+
+// Writes those files: `table` as kpts_mapping.npy with `top` candidates per keypoint, `keypoints`, and
+// `record` as landmarks.json. Returns what run_cached wants: the files and the record.
+template <typename Record>
+std::pair<std::vector<std::string>, Record> write_given_table(
+    const Build& b, const std::vector<std::vector<LandmarkCandidate>>& table, int top,
+    const KeypointRecord& keypoints, const Record& record) {
+  LandmarkVote vote;
+  for (const auto& c : table) vote.keypoints.push_back({c, 0, 0});
+  write_kpts_mapping(b.opt.out / kGivenTableFiles[0], vote, top);
+  write_keypoint_record(b.opt.out / kGivenTableFiles[1], keypoints);
+  write_text_atomically(b.opt.out / kGivenTableFiles[2], nlohmann::json(record).dump(2) + "\n");
+  return {kGivenTableFiles, record};
+}
+
+// The manifest's side of such a step: its keypoint summary, its files, its time and a line of progress.
+void finish_given_table(Build& b, const KeypointSummary& summary, Clock::time_point t0, const std::string& note) {
+  b.manifest.keypoints = summary;
+  for (const auto& f : kGivenTableFiles) b.bundle_files.push_back(f);
+  b.manifest.timings["landmarks_s"] = seconds_since(t0);
+  b.log.note(note);
+  b.log.end_step(b.manifest.timings["landmarks_s"]);
+}
+
 // The landmark table of another bundle of the same topology, carried over with a confidence per landmark
 // (landmarks/transfer_landmarks.h) → kpts_mapping/kpts_mapping.npy, keypoints.json, landmarks.json.
 void transfer_landmarks_step(Build& b, const MeshSet& set) {
@@ -564,6 +596,7 @@ void transfer_landmarks_step(Build& b, const MeshSet& set) {
   const fs::path src_kp = from / "keypoints.json";
   const std::string key = step_key({{"step", "landmarks_transfer"},
                                     {"version", b.version},
+                                    {"flip_pairs", flip_pairs_rule()},
                                     {"meshes", mesh_hashes(b)},
                                     {"template", b.templ_sha},
                                     {"table", fs::exists(src_table) ? sha256_file(src_table) : ""},
@@ -573,28 +606,71 @@ void transfer_landmarks_step(Build& b, const MeshSet& set) {
       "landmarks", key,
       [&] {
         const LandmarkTransfer t = transfer_landmarks(from, set_vertices(set), b.TF, b.mirror.vertex);
-        LandmarkVote table;
-        for (const auto& c : t.table) table.keypoints.push_back({c, 0, 0});
         int top = 1;
         for (const auto& c : t.table) top = std::max(top, static_cast<int>(c.size()));
-        write_kpts_mapping(b.opt.out / "kpts_mapping" / "kpts_mapping.npy", table, top);
-        write_keypoint_record(b.opt.out / "keypoints.json", t.record);
-        const LandmarkTransferRecord r{*b.manifest.inputs.landmarks_from, t.source_faces_sha256,
-                                       keypoint_summary(t.record), t.record.details};
-        write_text_atomically(b.opt.out / "landmarks.json", nlohmann::json(r).dump(2) + "\n");
-        return std::make_pair(
-            std::vector<std::string>{"kpts_mapping/kpts_mapping.npy", "keypoints.json", "landmarks.json"}, r);
+        return write_given_table(b, t.table, top, t.record,
+                                 LandmarkTransferRecord{*b.manifest.inputs.landmarks_from, t.source_faces_sha256,
+                                                        keypoint_summary(t.record), t.record.details});
       },
       how);
   b.manifest.landmarks_transfer = rec;
-  b.manifest.keypoints = rec.keypoints;
-  for (const auto& f : {"kpts_mapping/kpts_mapping.npy", "landmarks.json", "keypoints.json"})
-    b.bundle_files.push_back(f);
-  b.manifest.timings["landmarks_s"] = seconds_since(t0);
-  b.log.note(
+  finish_given_table(
+      b, rec.keypoints, t0,
       std::string(how != Source::Computed ? "landmarks done before, skipped" : "landmarks transferred") +
-      " from " + from.string());
-  b.log.end_step(b.manifest.timings["landmarks_s"]);
+          " from " + from.string());
+}
+
+// The landmark table selected from 3D keypoints given per CAD model (landmarks/keypoints3d.h), each model's
+// points mapped into the bundle frame by its conversion's frame → kpts_mapping/kpts_mapping.npy,
+// keypoints.json, landmarks.json.
+void keypoints3d_step(Build& b, const MeshSet& set) {
+  const auto t0 = Clock::now();
+  b.log.begin_step("landmarks", 0);
+  const fs::path& file = b.opt.keypoints3d;
+  std::map<std::string, const CarRecord*> by_name;
+  for (const auto& c : b.manifest.cars) by_name[c.name] = &c;
+  nlohmann::json frames = nlohmann::json::object();
+  for (const std::string& name : set.names) frames[name] = by_name.at(name)->conversion->preparation.frame;
+  const std::string key = step_key({{"step", "landmarks_keypoints3d"},
+                                    {"version", b.version},
+                                    {"flip_pairs", flip_pairs_rule()},
+                                    {"meshes", mesh_hashes(b)},
+                                    {"frames", frames},
+                                    {"template", b.templ_sha},
+                                    {"top", b.opt.vote.top},
+                                    {"keypoints3d", b.manifest.inputs.keypoints3d->sha256}});
+  Source how;
+  const Keypoints3dRecord rec = b.run_cached<Keypoints3dRecord>(
+      "landmarks", key,
+      [&] {
+        const Keypoints3dFile in = read_keypoints3d(file);
+        const std::vector<Eigen::MatrixXd> meshes = set_vertices(set);
+        std::vector<CanonicalFrame> car_frames;
+        for (const std::string& name : set.names)
+          car_frames.push_back(by_name.at(name)->conversion->preparation.frame);
+        const std::vector<Eigen::MatrixXd> points = keypoints3d_in_bundle_frame(in, file, set.names, car_frames);
+        const Keypoints3dSelection sel = select_keypoints3d(meshes, points, set.F, b.opt.vote.top, file.string());
+        const KeypointRecord k = keypoints3d_keypoint_record(in, b.manifest.inputs.keypoints3d->path, sel, meshes,
+                                                             b.mirror.vertex);
+        Keypoints3dRecord r;
+        r.file = b.manifest.inputs.keypoints3d->path;
+        r.sha256 = b.manifest.inputs.keypoints3d->sha256;
+        r.frame_rule = keypoints3d_frame_rule();
+        r.models = set.names;
+        r.top = b.opt.vote.top;
+        r.spacing_mm = sel.spacing_mm;
+        r.confidence_rule = keypoints3d_confidence_rule();
+        r.shared_vertices = sel.shared_vertices;
+        r.keypoints = sel.keypoints;
+        r.summary = keypoint_summary(k);
+        return write_given_table(b, sel.table, b.opt.vote.top, k, r);
+      },
+      how);
+  b.manifest.landmarks_keypoints3d = rec;
+  finish_given_table(
+      b, rec.summary, t0,
+      std::string(how != Source::Computed ? "landmarks done before, skipped" : "landmarks selected") +
+          " from the 3D keypoints of " + file.string());
 }
 
 // Whether the runtime loads the bundle, said in the manifest rather than left for a training job to find.
@@ -663,9 +739,22 @@ void validate_build_options(const BuildOptions& opt) {
   if (!fs::is_regular_file(opt.models))
     throw Error("'" + opt.models.string() + "': car models file not found");
   if (!fs::is_directory(opt.cad_dir)) throw Error("'" + opt.cad_dir.string() + "': CAD folder not found");
+  const bool annotated = !opt.annotations.empty() || !opt.intrinsics.empty();
+  if (!opt.keypoints3d.empty() && !opt.landmarks_from.empty())
+    throw Error("--keypoints3d and --landmarks-from cannot be combined: give one source of the landmark table");
+  if ((!opt.keypoints3d.empty() || !opt.landmarks_from.empty()) && annotated)
+    throw Error(std::string(opt.keypoints3d.empty() ? "--landmarks-from" : "--keypoints3d") +
+                " and --annotations/--intrinsics cannot be combined: the landmark table comes from one source");
   if (!opt.landmarks_from.empty() && !fs::is_directory(opt.landmarks_from / "kpts_mapping"))
     throw Error("'" + opt.landmarks_from.string() + "': --landmarks-from is not a bundle (no kpts_mapping/)");
-  if (!shard && opt.landmarks_from.empty())
+  if (!opt.keypoints3d.empty()) {
+    if (!fs::is_regular_file(opt.keypoints3d))
+      throw Error("'" + opt.keypoints3d.string() + "': 3D keypoints file not found");
+    std::vector<std::string> names;
+    for (const CarModel& m : read_car_models(opt.models)) names.push_back(m.name);
+    check_keypoints3d_models(read_keypoints3d(opt.keypoints3d), opt.keypoints3d, names);
+  }
+  if (!shard && opt.landmarks_from.empty() && opt.keypoints3d.empty())
     for (const auto& p : {opt.annotations, opt.intrinsics})
       if (p.empty() || !fs::is_regular_file(p))
         throw Error("'" + p.string() + "': annotations and intrinsics files are required for a full build");
@@ -746,11 +835,13 @@ BuildSummary build_bundle(const BuildOptions& opt, ProgressLog& log) {
     if (!names.count(fs::path(rel).stem().string()) && fs::path(rel).extension() == ".obj")
       fs::remove(opt.out / rel);
 
-  if (opt.landmarks_from.empty()) {
+  if (!opt.landmarks_from.empty()) {
+    b.manifest.inputs.landmarks_from = absolute_path(opt.landmarks_from);
+  } else if (!opt.keypoints3d.empty()) {
+    b.manifest.inputs.keypoints3d = input_entry(opt.keypoints3d);
+  } else {
     b.manifest.inputs.annotations = input_entry(opt.annotations);
     b.manifest.inputs.intrinsics = input_entry(opt.intrinsics);
-  } else {
-    b.manifest.inputs.landmarks_from = absolute_path(opt.landmarks_from);
   }
   MeshSet set;
   Clustering clustering;
@@ -759,10 +850,12 @@ BuildSummary build_bundle(const BuildOptions& opt, ProgressLog& log) {
   if (opt.until == "cluster") return {b.manifest, b.manifest.run, false};
   pca_step(b, cluster_key, set, clustering);
   if (opt.until == "pca") return {b.manifest, b.manifest.run, false};
-  if (opt.landmarks_from.empty())
-    landmarks_step(b, set);
-  else
+  if (!opt.landmarks_from.empty())
     transfer_landmarks_step(b, set);
+  else if (!opt.keypoints3d.empty())
+    keypoints3d_step(b, set);
+  else
+    landmarks_step(b, set);
   runtime_check(b);
   return write_manifest(b, true);
 }
