@@ -40,7 +40,7 @@ struct Options {
       surface_res = 0, plateau_window = -1, surface_query_interval = 0, orientation_repair_rounds = -1;
   double surface_weight = -1, repeat_below_iou = -1, plateau_min_gain = -1, orientation_weight = -1;
   unsigned seed = 0;
-  bool reference = false, no_symmetry = false, full_surface_queries = false;
+  bool reference = false, no_symmetry = false, half_surface_queries = false;
   shape::PrepareOptions prepare;
 };
 
@@ -56,7 +56,7 @@ shape::DeformOptions make_options(const Options& o) {
   if (o.repeat_below_iou >= 0) d.repeat_below_iou = o.repeat_below_iou;
   if (o.surface_views > 0) d.surface_views = o.surface_views;
   if (o.surface_res > 0) d.surface_resolution = o.surface_res;
-  if (o.full_surface_queries) d.surface_half_queries = false;
+  if (o.half_surface_queries) d.surface_half_queries = true;
   if (o.surface_query_interval > 0) d.surface_query_interval = o.surface_query_interval;
   if (o.plateau_window >= 0) d.plateau_window = o.plateau_window;
   if (o.plateau_min_gain >= 0) d.plateau_min_gain = o.plateau_min_gain;
@@ -133,9 +133,9 @@ shapekit::Command cmd(
       app.add_option("--surface-res", o->surface_res,
                      "resolution of those views' hard renders (default 512)")
           ->check(shapekit::int_range(4, 4096));
-      app.add_flag("--full-surface-queries", o->full_surface_queries,
-                   "symmetric conversion: query the 3D term's nearest point for every vertex, not one per "
-                   "mirror pair");
+      app.add_flag("--half-surface-queries", o->half_surface_queries,
+                   "symmetric conversion: query the 3D term's nearest point for one vertex per mirror pair, "
+                   "not every vertex (exact for a symmetric CAD; faster, slightly lower IoU on real cars)");
       app.add_option("--surface-query-interval", o->surface_query_interval,
                      "re-query the 3D term's nearest points every N steps, keeping them in between (default 1)")
           ->check(shapekit::int_range(1, 1000000));
@@ -148,7 +148,7 @@ shapekit::Command cmd(
                      "(default 0.002)")
           ->check(shapekit::finite_range(0.0, 1.0));
       app.add_option("--orientation-weight", o->orientation_weight,
-                     "weight of the barrier keeping faces turned as on the template (0: off; default 0.01)")
+                     "weight of the barrier keeping faces turned as on the template (0: off; default 0.003)")
           ->check(shapekit::finite_range(0.0, 1e6));
       app.add_option("--orientation-repair-rounds", o->orientation_repair_rounds,
                      "rounds of extra steps, the barrier ×10 each, while faces are flipped against the "

@@ -73,8 +73,9 @@ struct DeformOptions {
   // Symmetric conversions only: one nearest-point query per mirror pair of vertices, the partner taking
   // the mirrored answer, the side queried alternating from step to step (SurfaceAttraction::set_mirror):
   // exact for a CAD symmetric about x = 0, half the 3D term's cost (docs/conversion.md measures it on the
-  // nearly symmetric cars). Off: every vertex queried.
-  bool surface_half_queries = true;
+  // nearly symmetric cars: about 6 % less CPU for 0.0003 less IoU, so off by default). Off: every vertex
+  // queried.
+  bool surface_half_queries = false;
   // The 3D term's nearest points re-queried every surface_query_interval steps, the steps between keeping
   // each vertex's last one (SurfaceAttraction::set_query_interval). 1: every step.
   int surface_query_interval = 1;
@@ -82,11 +83,11 @@ struct DeformOptions {
   // penalty starting when the cosine between a face's normal and its template normal falls below the
   // margin. It keeps the correspondence from folding (faces flipped against the template, counted by
   // eval/mesh_quality.h), e.g. the side of a wheel facing the car's centre taken by vertices from the
-  // template's side. 0: off. 0.01 removes nearly all flipped faces at no measurable IoU cost; stronger
+  // template's side. 0: off. 0.003 leaves none on the 8 test cars at 0.0001 IoU and 0.2 mm Chamfer; stronger
   // weights during the stages cost IoU (docs/conversion.md). Faces still flipped after the stages are
   // repaired: up to orientation_repair_rounds rounds of orientation_repair_steps more steps of the last
   // stage at its final learning rate, the weight ×10 each round, until none is flipped. 0 rounds: no repair.
-  double orientation_weight = 0.01;
+  double orientation_weight = 0.003;
   double orientation_margin = 0.1;
   int orientation_repair_rounds = 3;
   int orientation_repair_steps = 50;
