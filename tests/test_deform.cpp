@@ -10,6 +10,7 @@
 #include "libshape/deform/adam.h"
 #include "libshape/deform/camera_angles.h"
 #include "libshape/deform/deform_objective.h"
+#include "libshape/deform/deform_options_json.h"
 #include "libshape/deform/deform_to_template.h"
 #include "libshape/deform/mesh_regularizers.h"
 #include "libshape/deform/orientation_barrier.h"
@@ -370,6 +371,39 @@ TEST(DeformToTemplate, OrientationBarrierAndRepairLeaveNoFlippedFace) {
   EXPECT_EQ(shape::count_flipped_faces(T, guarded.V, TF), 0);
   EXPECT_LT(guarded.flipped_before_repair, flipped);
   EXPECT_GT(guarded.train_iou, folded.train_iou - 0.01);
+}
+
+TEST(DeformToTemplate, StartsFromAGivenShapeScaledToTheBox) {
+  Eigen::MatrixXd V, T;
+  Eigen::MatrixXi F, TF;
+  box({0.9, 0.6, 2.0}, V, F);
+  shape::load_template("", T, TF);
+  // A symmetric, car-like start: the template stretched and shifted (only its shape in its box is used).
+  Eigen::MatrixXd S = T;
+  S.col(0) *= 3.0;
+  S.col(2) *= 7.0;
+  S.col(1) = S.col(1).array() + 5.0;
+  auto o = short_options();
+  o.init = shape::DeformInit::Shape;
+  o.init_shape = {S, "start.obj", "0"};
+  for (auto& stage : o.stages) stage.iterations = 0;
+  o.orientation_repair_rounds = 0;
+  const auto r = shape::deform_to_template(V, F, T, TF, o);
+  // No step: the start itself, centred on the box and scaled per axis to 0.9 of its half extents.
+  const Eigen::RowVector3d lo = S.colwise().minCoeff(), hi = S.colwise().maxCoeff();
+  const Eigen::RowVector3d half(0.9, 0.6, 2.0);
+  for (int i = 0; i < S.rows(); ++i)
+    for (int k = 0; k < 3; ++k)
+      EXPECT_NEAR(r.V(i, k), (S(i, k) - 0.5 * (lo[k] + hi[k])) / (0.5 * (hi[k] - lo[k])) * o.init_fill * half[k],
+                  1e-9);
+  // Recorded by file and hash, not by its vertices.
+  const nlohmann::json j = o;
+  EXPECT_EQ(j["init"], "shape");
+  EXPECT_EQ(j["init_shape"], (nlohmann::json{{"file", "start.obj"}, {"sha256", "0"}}));
+  o.init_shape.V = S.topRows(10);
+  EXPECT_THROW(shape::deform_to_template(V, F, T, TF, o), shape::Error);  // not the template's vertex count
+  o.init_shape.V = Eigen::MatrixXd::Zero(T.rows(), 3);
+  EXPECT_THROW(shape::validate_deform_options(o), shape::Error);  // a flat box
 }
 
 TEST(DeformToTemplate, IsDeterministic) {

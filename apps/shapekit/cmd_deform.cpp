@@ -27,6 +27,7 @@
 #include "libshape/io/write_mesh.h"
 #include "libshape/mesh/prepare_cad.h"
 #include "libshape/pipeline/records.h"
+#include "libshape/pipeline/sha256.h"
 #include "libshape/template/load_template.h"
 
 namespace fs = std::filesystem;
@@ -35,7 +36,7 @@ namespace {
 
 struct Options {
   std::vector<std::string> cad;
-  std::string out, templ, schedule = "default", init, cameras;
+  std::string out, templ, schedule = "default", init, cameras, init_mesh;
   int views = 0, res = 0, iters = 0, threads = 2, views_per_iteration = -1, orientation_repair_rounds = -1;
   double surface_weight = -1, repeat_below_iou = -1, orientation_weight = -1;
   unsigned seed = 0;
@@ -68,6 +69,13 @@ shape::DeformOptions make_options(const Options& o) {
   if (o.init == "template") d.init = shape::DeformInit::Template;
   if (o.init == "ellipsoid") d.init = shape::DeformInit::BoundingEllipsoid;
   if (o.init == "shrink-wrap") d.init = shape::DeformInit::ShrinkWrap;
+  if (!o.init_mesh.empty()) {
+    Eigen::MatrixXi unused;
+    d.init = shape::DeformInit::Shape;
+    shape::read_mesh(o.init_mesh, d.init_shape.V, unused);
+    d.init_shape.file = o.init_mesh;
+    d.init_shape.sha256 = shape::sha256_file(o.init_mesh);
+  }
   shape::validate_deform_options(d);
   return d;
 }
@@ -141,6 +149,10 @@ shapekit::Command cmd(
                      "initial shape: ellipsoid (the CAD's bounding ellipsoid), template (× 0.5, SoftRas), or "
                      "shrink-wrap (the ellipsoid wrapped onto the CAD's outer surface first)")
           ->check(CLI::IsMember({"ellipsoid", "template", "shrink-wrap"}));
+      app.add_option("--init-mesh", o->init_mesh,
+                     "start from this mesh of the template's topology (e.g. the mean of a first pass over the "
+                     "set), scaled to each CAD's box; replaces --init")
+          ->excludes("--init");
       app.add_flag("--reference", o->reference,
                    "SoftRas demo_deform's configuration (120 views, 64², σ 1e-4, 2000 steps)");
       app.add_flag("--no-symmetry", o->no_symmetry,

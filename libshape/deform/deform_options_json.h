@@ -15,11 +15,21 @@ namespace shape {
 
 SHAPE_JSON_ENUM(DeformInit, {{DeformInit::Template, "template"},
                              {DeformInit::BoundingEllipsoid, "bounding_ellipsoid"},
-                             {DeformInit::ShrinkWrap, "shrink_wrap"}})
+                             {DeformInit::ShrinkWrap, "shrink_wrap"},
+                             {DeformInit::Shape, "shape"}})
 
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(DeformStage, resolution, sigma, iterations)
 
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ShrinkWrapOptions, iterations, step, relax)
+
+// The initial shape is recorded by its file and the file's SHA-256 (the key of a conversion changes with
+// the content); from_json leaves V empty: a reader that re-runs a conversion reads the file again.
+inline void to_json(nlohmann::json& j, const InitShape& s) { j = {{"file", s.file}, {"sha256", s.sha256}}; }
+inline void from_json(const nlohmann::json& j, InitShape& s) {
+  j.at("file").get_to(s.file);
+  j.at("sha256").get_to(s.sha256);
+  s.V.resize(0, 3);
+}
 
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(DeformOptions, views, camera_angles, views_per_iteration, camera_distance,
                                    viewing_angle_deg, view_phase, stages, laplacian_weight, flatten_weight,
@@ -27,6 +37,6 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(DeformOptions, views, camera_angles, views_pe
                                    orientation_weight, orientation_margin, orientation_repair_rounds,
                                    orientation_repair_steps,
                                    repeat_below_iou, repeat_min_gain, max_stage_repeats, lr, beta1, beta2,
-                                   stage_end_lr, init, shrink_wrap, init_fill, cull_eps, seed, symmetry)
+                                   stage_end_lr, init, shrink_wrap, init_shape, init_fill, cull_eps, seed, symmetry)
 
 }  // namespace shape

@@ -52,8 +52,12 @@ void cad_bounds(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, Eigen::Vecto
 // (SoftRas: the unit sphere × 0.5), or to the CAD's normalized bounding box × init_fill.
 Eigen::MatrixXd initial_shape(const Eigen::MatrixXd& templV, const Eigen::Vector3d& half,
                               const DeformOptions& o) {
-  const Eigen::RowVector3d tlo = templV.colwise().minCoeff(), thi = templV.colwise().maxCoeff();
-  Eigen::MatrixXd V0 = templV.rowwise() - 0.5 * (tlo + thi);
+  const Eigen::MatrixXd& S = o.init == DeformInit::Shape ? o.init_shape.V : templV;
+  if (S.rows() != templV.rows())
+    throw Error("deform: the initial shape " + o.init_shape.file + " has " + std::to_string(S.rows()) +
+                " vertices, the template " + std::to_string(templV.rows()));
+  const Eigen::RowVector3d tlo = S.colwise().minCoeff(), thi = S.colwise().maxCoeff();
+  Eigen::MatrixXd V0 = S.rowwise() - 0.5 * (tlo + thi);
   for (int k = 0; k < 3; ++k) {
     const double target = o.init == DeformInit::Template ? 0.5 : o.init_fill * half[k];
     V0.col(k) *= target / (0.5 * (thi[k] - tlo[k]));
@@ -121,6 +125,13 @@ void validate_deform_options(const DeformOptions& o) {
     throw Error(
         "deform: repeat_below_iou must be in [0, 1], repeat_min_gain finite and ≥ 0, max_stage_repeats ≥ 0");
   if (!(o.init_fill > 0 && o.init_fill < 1)) throw Error("deform: init_fill must be in (0, 1)");
+  if (o.init == DeformInit::Shape) {
+    const Eigen::MatrixXd& S = o.init_shape.V;
+    if (S.rows() < 4 || S.cols() != 3 || !S.allFinite() ||
+        !((S.colwise().maxCoeff() - S.colwise().minCoeff()).minCoeff() > 0))
+      throw Error("deform: the initial shape " + o.init_shape.file +
+                  " must be n×3, finite, with at least 4 vertices and a box of non-zero extent");
+  }
   if (o.init == DeformInit::ShrinkWrap &&
       (o.shrink_wrap.iterations < 0 || !(o.shrink_wrap.step > 0 && o.shrink_wrap.step <= 1) ||
        !(o.shrink_wrap.relax >= 0 && o.shrink_wrap.relax <= 1)))

@@ -41,6 +41,17 @@ enum class DeformInit {
   BoundingEllipsoid,  // the template scaled per axis to the CAD's normalized bounding box (× `init_fill`)
   ShrinkWrap,         // BoundingEllipsoid, then shrink-wrapped (deform/shrink_wrap.h) onto the CAD's outer
                       // surface (the 3D term's faces): thin parts are there before the silhouette stages
+  Shape,              // DeformOptions::init_shape (a mesh of the template's topology, e.g. the mean of a
+                      // first pass over the set) scaled per axis to the CAD's box (× `init_fill`), so every
+                      // car of a set starts from one car-shaped layout of the vertices
+};
+
+// The mesh DeformInit::Shape starts from: its vertices (n×3, the template's n; any frame and scale, only
+// its shape within its bounding box is used) and the file they came from with the file's SHA-256, which
+// the JSON record keeps in their place (deform/deform_options_json.h).
+struct InitShape {
+  Eigen::MatrixXd V;
+  std::string file, sha256;
 };
 
 struct DeformOptions {
@@ -97,6 +108,7 @@ struct DeformOptions {
   DeformInit init = DeformInit::BoundingEllipsoid;
   double init_fill = 0.9;         // BoundingEllipsoid, ShrinkWrap: fraction of the half extents
   ShrinkWrapOptions shrink_wrap;  // ShrinkWrap only
+  InitShape init_shape;           // Shape only
   double cull_eps = 1e-4;         // soft rasterizer: D < cull_eps skipped, D > 1 − cull_eps clamped
   unsigned seed = 0;              // drives the per-iteration view subsets
   // Mirror-symmetric conversion about the normalized CAD's plane x = 0 (its bounding-box centre on the
@@ -146,7 +158,9 @@ struct DeformResult {
 // < 1 or surface_resolution outside [4, 4096], stage_end_lr outside (0, 1], a camera angle not finite or at distance ≤ 0, repeat_below_iou outside
 // [0, 1], repeat_min_gain negative or not finite, max_stage_repeats < 0, init_fill outside (0, 1), or the
 // shrink wrap on with iterations < 0, step outside (0, 1] or relax outside [0, 1], orientation_margin
-// outside [0, 1), or orientation_repair_rounds or orientation_repair_steps < 0.
+// outside [0, 1), orientation_repair_rounds or orientation_repair_steps < 0, or init Shape with an
+// init_shape that is not finite, has fewer than 4 vertices or a flat bounding box (deform_to_template also
+// throws when its vertex count is not the template's).
 // deform_to_template checks its options with it; callers that convert many cars check once up front.
 void validate_deform_options(const DeformOptions& options);
 
