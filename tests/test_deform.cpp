@@ -1,6 +1,7 @@
 // Deformation: regularizer gradients, a short conversion of a synthetic and of a real car, bad input per car
 // in the CLI.
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <random>
 
@@ -12,6 +13,7 @@
 #include "libshape/deform/deform_objective.h"
 #include "libshape/deform/deform_options_json.h"
 #include "libshape/deform/deform_to_template.h"
+#include "libshape/deform/mean_box_shape.h"
 #include "libshape/deform/loss_plateau.h"
 #include "libshape/deform/mesh_regularizers.h"
 #include "libshape/deform/orientation_barrier.h"
@@ -22,6 +24,7 @@
 #include "libshape/eval/point_mesh_distance.h"
 #include "libshape/io/npy.h"
 #include "libshape/io/read_mesh.h"
+#include "libshape/io/write_mesh.h"
 #include "libshape/mesh/mesh_info.h"
 #include "libshape/render/camera.h"
 #include "libshape/synth/thin_part_shapes.h"
@@ -405,6 +408,50 @@ TEST(DeformToTemplate, StartsFromAGivenShapeScaledToTheBox) {
   EXPECT_THROW(shape::deform_to_template(V, F, T, TF, o), shape::Error);  // not the template's vertex count
   o.init_shape.V = Eigen::MatrixXd::Zero(T.rows(), 3);
   EXPECT_THROW(shape::validate_deform_options(o), shape::Error);  // a flat box
+}
+
+TEST(MeanBoxShape, AveragesMeshesScaledToTheUnitBox) {
+  Eigen::MatrixXd T;
+  Eigen::MatrixXi TF;
+  shape::load_template("", T, TF);
+  // Two cars of one shape, different sizes and places, and one of another: sizes do not weigh.
+  Eigen::MatrixXd A = T, B = T, C = T;
+  A.col(2) *= 2.3;
+  B = (A * 1.7).rowwise() + Eigen::RowVector3d(4, -2, 9);
+  C.col(1) = C.col(1).array().cube();
+  Eigen::MatrixXd mean;
+  shape::mean_box_shape({A, B, C}, mean);
+  const auto unit = [](const Eigen::MatrixXd& V) {
+    const Eigen::RowVector3d lo = V.colwise().minCoeff(), hi = V.colwise().maxCoeff();
+    return Eigen::MatrixXd((V.rowwise() - 0.5 * (lo + hi)).array().rowwise() / (hi - lo).array());
+  };
+  EXPECT_LT((mean - (2 * unit(A) + unit(C)) / 3).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LE(mean.cwiseAbs().maxCoeff(), 0.5 + 1e-12);
+  EXPECT_THROW(shape::mean_box_shape({}, mean), shape::Error);
+  EXPECT_THROW(shape::mean_box_shape({A, A.topRows(10)}, mean), shape::Error);
+  Eigen::MatrixXd flat = A;
+  flat.col(0).setZero();
+  EXPECT_THROW(shape::mean_box_shape({A, flat}, mean), shape::Error);
+  Eigen::MatrixXd nan = A;
+  nan(3, 1) = std::nan("");
+  EXPECT_THROW(shape::mean_box_shape({nan}, mean), shape::Error);
+  // The CLI writes it, and refuses to replace a file.
+  shape::test::TempDir dir("mean-shape");
+  std::filesystem::create_directories(dir / "meshes");
+  shape::write_obj(dir / "meshes" / "a.obj", A, TF);
+  shape::write_obj(dir / "meshes" / "c.obj", C, TF);
+  const std::string cmd =
+      "mean-shape --meshes '" + (dir / "meshes").string() + "' --out '" + (dir / "mean.obj").string() + "'";
+  const auto run = shape::test::run_cli(cmd);
+  ASSERT_EQ(run.status, 0) << run.output;
+  Eigen::MatrixXd M;
+  Eigen::MatrixXi MF;
+  shape::read_mesh(dir / "mean.obj", M, MF);
+  EXPECT_EQ(MF, TF);
+  EXPECT_LT((M - (unit(A) + unit(C)) / 2).cwiseAbs().maxCoeff(), 1e-6);  // as written to the file
+  const auto again = shape::test::run_cli(cmd);
+  EXPECT_NE(again.status, 0);
+  EXPECT_NE(again.output.find("mean.obj: exists"), std::string::npos) << again.output;
 }
 
 TEST(DeformToTemplate, IsDeterministic) {
