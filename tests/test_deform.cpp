@@ -13,14 +13,14 @@
 #include "libshape/deform/deform_objective.h"
 #include "libshape/deform/deform_options_json.h"
 #include "libshape/deform/deform_to_template.h"
-#include "libshape/deform/mean_box_shape.h"
 #include "libshape/deform/loss_plateau.h"
+#include "libshape/deform/mean_box_shape.h"
 #include "libshape/deform/mesh_regularizers.h"
 #include "libshape/deform/orientation_barrier.h"
-#include "libshape/eval/mesh_quality.h"
 #include "libshape/deform/shrink_wrap.h"
 #include "libshape/deform/surface_attraction.h"
 #include "libshape/deform/vertex_parametrization.h"
+#include "libshape/eval/mesh_quality.h"
 #include "libshape/eval/point_mesh_distance.h"
 #include "libshape/io/npy.h"
 #include "libshape/io/read_mesh.h"
@@ -96,8 +96,8 @@ TEST(OrientationBarrier, GradientMatchesFiniteDifferencesAndDescentUnfoldsFaces)
   Eigen::MatrixXd g = Eigen::MatrixXd::Zero(V.rows(), 3);
   const double loss = barrier.accumulate(V, 2.0, &g);
   EXPECT_GT(loss, 0.0);
-  const Eigen::MatrixXd fd =
-      shape::test::central_differences(V, [&](const Eigen::MatrixXd& X) { return 2.0 * barrier.accumulate(X); });
+  const Eigen::MatrixXd fd = shape::test::central_differences(
+      V, [&](const Eigen::MatrixXd& X) { return 2.0 * barrier.accumulate(X); });
   ASSERT_GT(fd.norm(), 1e-6);
   EXPECT_LT((g - fd).norm() / fd.norm(), 1e-5);
   // The gradient is added to what grad holds.
@@ -242,8 +242,7 @@ TEST(DeformObjective, GradientMatchesFiniteDifferences) {
   EXPECT_THROW(shape::DeformObjective(B, BF, T, TF, {}, w, {}), shape::Error);
   auto bad = w;
   bad.flatten = -1;
-  EXPECT_THROW(shape::DeformObjective(B, BF, T, TF,
-                                      shape::sphere_cameras(3, 2.732, 15.0), bad, {}),
+  EXPECT_THROW(shape::DeformObjective(B, BF, T, TF, shape::sphere_cameras(3, 2.732, 15.0), bad, {}),
                shape::Error);
 }
 
@@ -398,8 +397,8 @@ TEST(DeformToTemplate, StartsFromAGivenShapeScaledToTheBox) {
   const Eigen::RowVector3d half(0.9, 0.6, 2.0);
   for (int i = 0; i < S.rows(); ++i)
     for (int k = 0; k < 3; ++k)
-      EXPECT_NEAR(r.V(i, k), (S(i, k) - 0.5 * (lo[k] + hi[k])) / (0.5 * (hi[k] - lo[k])) * o.init_fill * half[k],
-                  1e-9);
+      EXPECT_NEAR(r.V(i, k),
+                  (S(i, k) - 0.5 * (lo[k] + hi[k])) / (0.5 * (hi[k] - lo[k])) * o.init_fill * half[k], 1e-9);
   // Recorded by file and hash, not by its vertices.
   const nlohmann::json j = o;
   EXPECT_EQ(j["init"], "shape");

@@ -22,8 +22,8 @@ TEST(FlipPairs, MirrorCandidatesPairUpWithTheMapAndByReflection) {
   ASSERT_EQ(mirror.size(), T.rows());
   // Three cars: the template scaled per axis (still mirror-symmetric about x = 0).
   std::vector<Eigen::MatrixXd> cars;
-  for (const Eigen::Vector3d s : {Eigen::Vector3d(0.9, 0.7, 2.2), Eigen::Vector3d(1.0, 0.8, 2.5),
-                                  Eigen::Vector3d(0.8, 0.75, 2.0)})
+  for (const Eigen::Vector3d s :
+       {Eigen::Vector3d(0.9, 0.7, 2.2), Eigen::Vector3d(1.0, 0.8, 2.5), Eigen::Vector3d(0.8, 0.75, 2.0)})
     cars.push_back(T * s.asDiagonal());
   // 33 right-side vertices (far from the plane, distinct) and their mirrors; keypoint k's partner is
   // 65 − k; every keypoint gets its vertex (3 votes) and a neighbour-free second candidate (1 vote), the

@@ -1,11 +1,11 @@
 // Landmarks from 3D keypoints (landmarks/keypoints3d.h): points placed on known vertices (± noise, in a
 // foreign CAD frame) give back those vertices; ranking, ties and confidence by hand; every bad input a
 // one-line error naming the file; the build refuses to combine landmark sources.
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <random>
 #include <set>
-#include <algorithm>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -204,7 +204,8 @@ TEST(Keypoints3d, BadInputIsOneLineNamingTheFile) {
       {"{not json", "not JSON"},
       {"[1, 2]", "not a 3D keypoints file"},
       {"{\"models\": {\"a\": " + list(66, good_point) + "}}", "\"frame\" must be \"cad\""},
-      {"{\"frame\": \"bundle\", \"models\": {\"a\": " + list(66, good_point) + "}}", "\"frame\" must be \"cad\""},
+      {"{\"frame\": \"bundle\", \"models\": {\"a\": " + list(66, good_point) + "}}",
+       "\"frame\" must be \"cad\""},
       {"{\"frame\": \"cad\"}", "\"models\" must be"},
       {doc("{}"), "\"models\" must be"},
       {doc("{\"a\": " + list(65, good_point) + "}"), "model 'a': 65 points, expected 66"},
@@ -260,13 +261,15 @@ TEST(Keypoints3d, BuildTakesOneLandmarkSourceAndChecksTheFileFirst) {
 
   shape::BuildOptions both = o;
   both.annotations = dir / "in" / "keypoints_vote.json";
-  EXPECT_NE(error_of([&] { shape::validate_build_options(both); })
-                .find("--keypoints3d and --annotations/--intrinsics cannot be combined"),
+  EXPECT_NE(error_of([&] {
+              shape::validate_build_options(both);
+            }).find("--keypoints3d and --annotations/--intrinsics cannot be combined"),
             std::string::npos);
   both = o;
   both.landmarks_from = dir / "other";
-  EXPECT_NE(error_of([&] { shape::validate_build_options(both); })
-                .find("--keypoints3d and --landmarks-from cannot be combined"),
+  EXPECT_NE(error_of([&] {
+              shape::validate_build_options(both);
+            }).find("--keypoints3d and --landmarks-from cannot be combined"),
             std::string::npos);
 
   // The file is read and matched to car_models.csv before any conversion.
@@ -280,7 +283,8 @@ TEST(Keypoints3d, BuildTakesOneLandmarkSourceAndChecksTheFileFirst) {
   j["models"].erase(j["models"].begin());
   write(dir / "missing.json", j.dump());
   o.keypoints3d = dir / "missing.json";
-  EXPECT_NE(error_of([&] { shape::validate_build_options(o); }).find("no points for model"), std::string::npos);
+  EXPECT_NE(error_of([&] { shape::validate_build_options(o); }).find("no points for model"),
+            std::string::npos);
   EXPECT_FALSE(fs::exists(o.out / "converted"));
 }
 

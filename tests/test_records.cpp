@@ -177,7 +177,8 @@ TEST(Records, RoundTrips) {
   k3.spacing_mm = 120.5;
   k3.confidence_rule = shape::keypoints3d_confidence_rule();
   k3.shared_vertices = {{3, 7}};
-  k3.keypoints = {shape::Keypoint3dFigures{7, 12, 2, 1, shape::LandmarkRunnerUp{13, 1}, 3, 40.5, 30.25, 0.7, {3}}};
+  k3.keypoints = {
+      shape::Keypoint3dFigures{7, 12, 2, 1, shape::LandmarkRunnerUp{13, 1}, 3, 40.5, 30.25, 0.7, {3}}};
   k3.summary = *m.keypoints;
   from_points.landmarks_keypoints3d = k3;
   expect_round_trip(from_points);

@@ -224,7 +224,8 @@ TEST(SoftRasterize, RejectsBadInput) {
   EXPECT_THROW(shape::soft_rasterize(V, F, cam, {64, 64, 1e-4, 0.7}), shape::Error);
   const auto fwd = shape::soft_rasterize(V, F, cam, {});
   Eigen::MatrixXd g = Eigen::MatrixXd::Zero(3, 3);
-  EXPECT_THROW(shape::accumulate_soft_rasterize_backward(V, cam, fwd, std::vector<double>(5), g), shape::Error);
+  EXPECT_THROW(shape::accumulate_soft_rasterize_backward(V, cam, fwd, std::vector<double>(5), g),
+               shape::Error);
   EXPECT_THROW(shape::neg_iou_loss({0.5}, {1.0, 0.0}), shape::Error);
 }
 
@@ -280,11 +281,12 @@ TEST(RasterizeFaces, RowSpansMatchTheWholeBoxReference) {
     const int k = kind(rng);
     for (int c = 0; c < 3; ++c) {
       Eigen::RowVector3d p(u(rng), u(rng), z(rng));
-      if (k == 1) p.head<2>() << grid(rng), grid(rng);  // on pixel corners
+      if (k == 1) p.head<2>() << grid(rng), grid(rng);       // on pixel corners
       if (k == 2 && c > 0) p.y() = P(3 * f, 1) + tiny(rng);  // a nearly horizontal sliver
       if (k == 3 && c > 0) p.x() = P(3 * f, 0) + tiny(rng);  // a nearly vertical one
-      if (k == 4) p.head<2>() *= 1e5;  // far outside the image
-      if (k == 5 && c > 0) p.head<2>() = P.row(3 * f).head<2>() + 0.3 * (p.head<2>() - P.row(3 * f).head<2>()) / 20;
+      if (k == 4) p.head<2>() *= 1e5;                        // far outside the image
+      if (k == 5 && c > 0)
+        p.head<2>() = P.row(3 * f).head<2>() + 0.3 * (p.head<2>() - P.row(3 * f).head<2>()) / 20;
       P.row(3 * f + c) = p;
     }
     F.row(f) << 3 * f, 3 * f + 1, 3 * f + 2;

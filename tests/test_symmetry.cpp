@@ -7,8 +7,8 @@
 #include <random>
 
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 #include <Eigen/LU>
+#include <nlohmann/json.hpp>
 
 #include "libshape/core/error.h"
 #include "libshape/deform/camera_angles.h"
@@ -222,7 +222,8 @@ TEST(DeformObjective, HalfTheViewsGiveTheFullLossAndGradientOnASymmetricMesh) {
       const shape::DeformLoss lh = half.evaluate(V, {0, 2, 4, 6}, gh);
       ASSERT_GT(lf.iou, 0.02);  // the shape does not fit the CAD: the silhouette term is not flat
       // Symmetrized gradients ((G + mirror G)/2, what the tied unknowns see) agree; the raw ones do not.
-      const Eigen::MatrixXd sf = 0.5 * (gf + mirrored(gf, mm.vertex)), sh = 0.5 * (gh + mirrored(gh, mm.vertex));
+      const Eigen::MatrixXd sf = 0.5 * (gf + mirrored(gf, mm.vertex)),
+                            sh = 0.5 * (gh + mirrored(gh, mm.vertex));
       const double dl = std::abs(lh.iou - lf.iou) / lf.iou, dg = (sh - sf).norm() / sf.norm();
       std::cout << "grid " << grid << ", " << res << "²: IoU loss " << lf.iou << " full, " << lh.iou
                 << " half (relative difference " << dl << "), symmetrized gradient relative difference " << dg
@@ -347,8 +348,9 @@ TEST(DeformCli, NoSymmetryGivesTheOldResultAndTheSettingIsRecorded) {
   shape::write_obj(dir / "box.obj", B, BF);
   const std::string common = "deform --cad '" + (dir / "box.obj").string() +
                              "' --schedule 32:1e-4:30,64:2.5e-5:20 --views 16 --views-per-iter 6 --threads 1";
-  const auto old = shape::test::run_cli(common + " --no-symmetry --orientation-weight 0 --orientation-repair-rounds 0 --out '" +
-                                        (dir / "off").string() + "'");
+  const auto old = shape::test::run_cli(
+      common + " --no-symmetry --orientation-weight 0 --orientation-repair-rounds 0 --out '" +
+      (dir / "off").string() + "'");
   ASSERT_EQ(old.status, 0) << old.output;
   const auto sym = shape::test::run_cli(common + " --out '" + (dir / "on").string() + "'");
   ASSERT_EQ(sym.status, 0) << sym.output;

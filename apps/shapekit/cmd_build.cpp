@@ -90,13 +90,15 @@ shapekit::Command cmd(
       app.add_option("--from-shards", b.from_shards, "shard bundles whose finished cars to gather")
           ->expected(1, -1);
       shapekit::add_prepare_options(app, b.prepare);
-      app.add_flag("--import-only", b.import_only,
-                   "with --from-shards: convert and evaluate nothing here; a car no shard finished is failed, "
-                   "with its shard's error");
+      app.add_flag(
+          "--import-only", b.import_only,
+          "with --from-shards: convert and evaluate nothing here; a car no shard finished is failed, "
+          "with its shard's error");
       app.add_option("--mark-failed", b.mark_failed,
                      "with --shard: compute nothing, record the slice's cars as failed with this reason "
                      "(for a job runner whose shard run was killed)");
-      app.add_option("--until", b.until, "stop after this step: cluster or pca (the manifest says incomplete)")
+      app.add_option("--until", b.until,
+                     "stop after this step: cluster or pca (the manifest says incomplete)")
           ->check(CLI::IsMember({"cluster", "pca"}));
       app.add_flag("--quiet", o->quiet, "no progress output");
       app.add_flag("--log-json", o->log_json, "progress as JSON lines on stderr");
@@ -120,9 +122,12 @@ shapekit::Command cmd(
                            .dump()
                     << std::endl;
         else if (!o->quiet)
-          std::cout << (s.complete ? "bundle" : b.shard_count > 1 ? "shard" : "partial bundle") << " written to " << b.out.string() << ": " << n.cars
-                    << " cars (" << n.computed << " converted, " << n.reused << " done before, " << n.imported
-                    << " from shards, " << n.failed << " failed)" << std::endl;
+          std::cout << (s.complete          ? "bundle"
+                        : b.shard_count > 1 ? "shard"
+                                            : "partial bundle")
+                    << " written to " << b.out.string() << ": " << n.cars << " cars (" << n.computed
+                    << " converted, " << n.reused << " done before, " << n.imported << " from shards, "
+                    << n.failed << " failed)" << std::endl;
         return 0;
       };
     });

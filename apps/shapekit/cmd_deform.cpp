@@ -138,14 +138,14 @@ shapekit::Command cmd(
       app.add_option("--surface-views", o->surface_views,
                      "views that decide the 3D term's outer CAD faces (default 100)")
           ->check(shapekit::int_range(1, 100000));
-      app.add_option("--surface-res", o->surface_res,
-                     "resolution of those views' hard renders (default 512)")
+      app.add_option("--surface-res", o->surface_res, "resolution of those views' hard renders (default 512)")
           ->check(shapekit::int_range(4, 4096));
       app.add_flag("--half-surface-queries", o->half_surface_queries,
                    "symmetric conversion: query the 3D term's nearest point for one vertex per mirror pair, "
                    "not every vertex (exact for a symmetric CAD; faster, slightly lower IoU on real cars)");
-      app.add_option("--surface-query-interval", o->surface_query_interval,
-                     "re-query the 3D term's nearest points every N steps, keeping them in between (default 1)")
+      app.add_option(
+             "--surface-query-interval", o->surface_query_interval,
+             "re-query the 3D term's nearest points every N steps, keeping them in between (default 1)")
           ->check(shapekit::int_range(1, 1000000));
       app.add_option("--plateau-window", o->plateau_window,
                      "early stopping: end a stage once the mean loss of its last N steps is not below the "
@@ -176,9 +176,10 @@ shapekit::Command cmd(
                      "initial shape: ellipsoid (the CAD's bounding ellipsoid), template (× 0.5, SoftRas), or "
                      "shrink-wrap (the ellipsoid wrapped onto the CAD's outer surface first)")
           ->check(CLI::IsMember({"ellipsoid", "template", "shrink-wrap"}));
-      app.add_option("--init-mesh", o->init_mesh,
-                     "start from this mesh of the template's topology (e.g. the mean of a first pass over the "
-                     "set), scaled to each CAD's box; replaces --init")
+      app.add_option(
+             "--init-mesh", o->init_mesh,
+             "start from this mesh of the template's topology (e.g. the mean of a first pass over the "
+             "set), scaled to each CAD's box; replaces --init")
           ->excludes("--init");
       app.add_flag("--reference", o->reference,
                    "SoftRas demo_deform's configuration (120 views, 64², σ 1e-4, 2000 steps)");

@@ -34,7 +34,8 @@ shapekit::Command cmd(
         std::vector<Eigen::MatrixXd> meshes;
         for (int i = 0; i < set.size(); ++i) {
           meshes.push_back(set.vertices_of(i));
-          const Eigen::RowVector3d extent = meshes.back().colwise().maxCoeff() - meshes.back().colwise().minCoeff();
+          const Eigen::RowVector3d extent =
+              meshes.back().colwise().maxCoeff() - meshes.back().colwise().minCoeff();
           if (!(extent.minCoeff() > 0)) throw shape::Error(set.files[i].string() + ": flat along an axis");
         }
         Eigen::MatrixXd mean;

@@ -23,15 +23,15 @@ namespace shape {
 
 struct DeformObjectiveWeights {
   double laplacian = 0.03, flatten = 0.0003;
-  double surface = 1.0;            // 0: no 3D term
-  double surface_epsilon = 0.002;  // the 3D term's ε, units of the CAD
+  double surface = 1.0;             // 0: no 3D term
+  double surface_epsilon = 0.002;   // the 3D term's ε, units of the CAD
   double orientation = 0;           // 0: no orientation barrier
   double orientation_margin = 0.1;  // the barrier's margin m (cosine between deformed and template normal)
 };
 
 struct DeformLoss {
   double iou = 0, laplacian = 0, flatten = 0, surface = 0, orientation = 0;  // unweighted terms
-  double total = 0;                                         // the weighted sum E
+  double total = 0;                                                          // the weighted sum E
 };
 
 class DeformObjective {
@@ -100,7 +100,7 @@ class DeformObjective {
   OrientationBarrier orientation_;
   SoftRasterSettings raster_;
   std::vector<std::vector<double>> targets_;
-  std::vector<int> partner_;                        // empty: no pairing
+  std::vector<int> partner_;                         // empty: no pairing
   std::vector<std::vector<double>> mirror_targets_;  // per view: its partner's target flipped, or empty
   // Per-slot buffers of the views in one call, reused across calls.
   std::vector<SoftSilhouette> sil_;

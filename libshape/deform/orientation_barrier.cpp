@@ -22,7 +22,8 @@ OrientationBarrier::OrientationBarrier(const Eigen::MatrixXd& templV, const Eige
         throw Error("orientation barrier: face " + std::to_string(f) + " has an index out of range");
     const Eigen::Vector3d a = templV.row(F(f, 0)), b = templV.row(F(f, 1)), c = templV.row(F(f, 2));
     const Eigen::Vector3d t = (b - a).cross(c - a);
-    if (!(t.norm() > 0)) throw Error("orientation barrier: template face " + std::to_string(f) + " is degenerate");
+    if (!(t.norm() > 0))
+      throw Error("orientation barrier: template face " + std::to_string(f) + " is degenerate");
     reference_.row(f) = t.normalized().transpose();
   }
 }

@@ -25,7 +25,8 @@ void SurfaceAttraction::set_mirror(Eigen::VectorXi mirror) {
 }
 
 void SurfaceAttraction::set_query_interval(int interval) {
-  if (interval < 1) throw Error("surface attraction: query interval must be ≥ 1, got " + std::to_string(interval));
+  if (interval < 1)
+    throw Error("surface attraction: query interval must be ≥ 1, got " + std::to_string(interval));
   interval_ = interval;
 }
 

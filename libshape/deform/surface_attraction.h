@@ -54,7 +54,7 @@ class SurfaceAttraction {
   Eigen::MatrixXd hint_;    // n×3, empty before the first call
   Eigen::VectorXi mirror_;  // empty: no pairing
   int interval_ = 1;
-  long calls_ = 0;          // accumulate() calls; querying ones (and among them the side) follow from it
+  long calls_ = 0;  // accumulate() calls; querying ones (and among them the side) follow from it
 };
 
 }  // namespace shape

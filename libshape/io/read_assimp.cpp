@@ -74,8 +74,7 @@ void collect_scene(const aiScene& scene, int fd, std::vector<double>& xyz, std::
     stack.pop_back();
     const bool mirrored = M.Determinant() < 0;
     for (unsigned k = 0; k < node->mNumMeshes; ++k) {
-      if (node->mMeshes[k] >= scene.mNumMeshes)
-        send_error(fd, "assimp returned a mesh index out of range");
+      if (node->mMeshes[k] >= scene.mNumMeshes) send_error(fd, "assimp returned a mesh index out of range");
       const aiMesh* mesh = scene.mMeshes[node->mMeshes[k]];
       if (!(mesh->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
       const std::size_t base = xyz.size() / 3;

@@ -128,10 +128,9 @@ FlipPairs derive_flip_pairs(const std::vector<Eigen::MatrixXd>& meshes,
     // distributions, and |mirror(p_k) − p_j| when both are single points.
     for (int k = 0; k < K; ++k)
       for (int j = 0; j < K; ++j)
-        d(k, j) = present[k] && present[j]
-                      ? std::max(0.0, expected_distance(M[k], w[k], X[j], w[j]) - 0.5 * spread_m[k] -
-                                          0.5 * spread_x[j])
-                      : INFINITY;
+        d(k, j) = present[k] && present[j] ? std::max(0.0, expected_distance(M[k], w[k], X[j], w[j]) -
+                                                               0.5 * spread_m[k] - 0.5 * spread_x[j])
+                                           : INFINITY;
     for (int k = 0; k < K; ++k) {
       if (!present[k]) continue;
       int best = -1;

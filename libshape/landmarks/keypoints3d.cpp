@@ -53,7 +53,8 @@ Keypoints3dFile read_keypoints3d(const fs::path& file) {
   } catch (const nlohmann::json::exception& e) {
     fail(file, std::string("not JSON (") + e.what() + ")");
   }
-  if (!j.is_object()) fail(file, "not a 3D keypoints file (expected an object with \"frame\" and \"models\")");
+  if (!j.is_object())
+    fail(file, "not a 3D keypoints file (expected an object with \"frame\" and \"models\")");
   if (!j.contains("frame") || j["frame"] != "cad")
     fail(file, "\"frame\" must be \"cad\" (each point in its CAD file's own coordinates and unit)");
   if (!j.contains("models") || !j["models"].is_object() || j["models"].empty())
@@ -70,7 +71,8 @@ Keypoints3dFile read_keypoints3d(const fs::path& file) {
       fail(file, "\"names\" must list 66 distinct non-empty keypoint names");
   }
   for (const auto& [name, list] : j["models"].items()) {
-    if (!list.is_array()) fail(file, "model '" + name + "': expected a list of 66 points ([x, y, z] or null each)");
+    if (!list.is_array())
+      fail(file, "model '" + name + "': expected a list of 66 points ([x, y, z] or null each)");
     if (list.size() != static_cast<size_t>(kNumCarKeypoints))
       fail(file, "model '" + name + "': " + std::to_string(list.size()) +
                      " points, expected 66 ([x, y, z] or null each)");
@@ -88,8 +90,8 @@ Keypoints3dFile read_keypoints3d(const fs::path& file) {
         if (ok) P(k, c) = p[static_cast<size_t>(c)].get<double>();
       }
       if (!ok)
-        fail(file, "model '" + name + "', keypoint " + std::to_string(k) + ": expected [x, y, z] or null, got " +
-                       p.dump());
+        fail(file, "model '" + name + "', keypoint " + std::to_string(k) +
+                       ": expected [x, y, z] or null, got " + p.dump());
     }
     out.models.emplace(name, std::move(P));
   }
@@ -110,8 +112,8 @@ std::vector<Eigen::MatrixXd> keypoints3d_in_bundle_frame(const Keypoints3dFile& 
                                                          const std::vector<std::string>& names,
                                                          const std::vector<CanonicalFrame>& frames) {
   if (names.size() != frames.size())
-    throw Error("3D keypoints: " + std::to_string(names.size()) + " models, " + std::to_string(frames.size()) +
-                " frames");
+    throw Error("3D keypoints: " + std::to_string(names.size()) + " models, " +
+                std::to_string(frames.size()) + " frames");
   std::vector<Eigen::MatrixXd> out(names.size());
   for (size_t i = 0; i < names.size(); ++i) {
     const auto it = points.models.find(names[i]);
@@ -169,14 +171,16 @@ Keypoints3dSelection select_keypoints3d(const std::vector<Eigen::MatrixXd>& mesh
       nearest_sum += std::sqrt(d2);
       ++with_point;
     }
-    if (with_point == 0) throw Error("'" + what + "': keypoint " + std::to_string(k) + " has a point on no converted model");
+    if (with_point == 0)
+      throw Error("'" + what + "': keypoint " + std::to_string(k) + " has a point on no converted model");
     struct Ranked {
       int vertex;
       long long votes;
       double mean;
     };
     std::vector<Ranked> ranked;
-    for (const auto& [v, t] : tally) ranked.push_back({v, t.votes, t.distance / static_cast<double>(t.votes)});
+    for (const auto& [v, t] : tally)
+      ranked.push_back({v, t.votes, t.distance / static_cast<double>(t.votes)});
     std::sort(ranked.begin(), ranked.end(), [](const Ranked& a, const Ranked& b) {
       if (a.votes != b.votes) return a.votes > b.votes;
       if (a.mean != b.mean) return a.mean < b.mean;

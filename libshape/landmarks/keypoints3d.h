@@ -64,13 +64,13 @@ std::vector<Eigen::MatrixXd> keypoints3d_in_bundle_frame(const Keypoints3dFile& 
 // The per-keypoint figures of the selection (landmarks.json's keypoints).
 struct Keypoint3dFigures {
   int keypoint = 0;
-  int vertex = -1;                    // the landmark
-  long long votes = 0, margin = 0;    // models whose nearest vertex it is; over the runner-up
+  int vertex = -1;                  // the landmark
+  long long votes = 0, margin = 0;  // models whose nearest vertex it is; over the runner-up
   std::optional<LandmarkRunnerUp> runner_up;
   int models_with_point = 0;
-  double mean_distance_mm = 0;        // d_k above
-  double mean_nearest_mm = 0;         // mean over those models of the distance to their own nearest vertex
-  double confidence = 0;              // exp(−d_k / spacing)
+  double mean_distance_mm = 0;          // d_k above
+  double mean_nearest_mm = 0;           // mean over those models of the distance to their own nearest vertex
+  double confidence = 0;                // exp(−d_k / spacing)
   std::vector<int> shares_vertex_with;  // other keypoints with the same landmark vertex
 };
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Keypoint3dFigures, keypoint, vertex, votes, margin, runner_up,
@@ -102,7 +102,7 @@ const std::string& keypoints3d_confidence_rule();
 struct Keypoints3dRecord {
   std::string file, sha256;  // the points file as given, its content hash
   std::string frame = "cad";
-  std::string frame_rule;  // the map into the bundle frame, in words
+  std::string frame_rule;           // the map into the bundle frame, in words
   std::vector<std::string> models;  // the models whose points were used, in the mesh set's order
   int top = 10;
   double spacing_mm = 0;

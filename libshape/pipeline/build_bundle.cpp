@@ -180,7 +180,8 @@ void prepare(Build& b) {
     try {
       for (const CarRecord& c : read_manifest(dir).cars) {
         b.shards_of_car[c.name].push_back(i);
-        if (c.status == CarStatus::Failed) b.shard_errors[c.name] = "shard '" + dir.string() + "': " + c.error;
+        if (c.status == CarStatus::Failed)
+          b.shard_errors[c.name] = "shard '" + dir.string() + "': " + c.error;
       }
     } catch (const std::exception&) {
       b.unlisted_shards.push_back(i);
@@ -578,7 +579,8 @@ std::pair<std::vector<std::string>, Record> write_given_table(
 }
 
 // The manifest's side of such a step: its keypoint summary, its files, its time and a line of progress.
-void finish_given_table(Build& b, const KeypointSummary& summary, Clock::time_point t0, const std::string& note) {
+void finish_given_table(Build& b, const KeypointSummary& summary, Clock::time_point t0,
+                        const std::string& note) {
   b.manifest.keypoints = summary;
   for (const auto& f : kGivenTableFiles) b.bundle_files.push_back(f);
   b.manifest.timings["landmarks_s"] = seconds_since(t0);
@@ -608,9 +610,10 @@ void transfer_landmarks_step(Build& b, const MeshSet& set) {
         const LandmarkTransfer t = transfer_landmarks(from, set_vertices(set), b.TF, b.mirror.vertex);
         int top = 1;
         for (const auto& c : t.table) top = std::max(top, static_cast<int>(c.size()));
-        return write_given_table(b, t.table, top, t.record,
-                                 LandmarkTransferRecord{*b.manifest.inputs.landmarks_from, t.source_faces_sha256,
-                                                        keypoint_summary(t.record), t.record.details});
+        return write_given_table(
+            b, t.table, top, t.record,
+            LandmarkTransferRecord{*b.manifest.inputs.landmarks_from, t.source_faces_sha256,
+                                   keypoint_summary(t.record), t.record.details});
       },
       how);
   b.manifest.landmarks_transfer = rec;
@@ -648,10 +651,12 @@ void keypoints3d_step(Build& b, const MeshSet& set) {
         std::vector<CanonicalFrame> car_frames;
         for (const std::string& name : set.names)
           car_frames.push_back(by_name.at(name)->conversion->preparation.frame);
-        const std::vector<Eigen::MatrixXd> points = keypoints3d_in_bundle_frame(in, file, set.names, car_frames);
-        const Keypoints3dSelection sel = select_keypoints3d(meshes, points, set.F, b.opt.vote.top, file.string());
-        const KeypointRecord k = keypoints3d_keypoint_record(in, b.manifest.inputs.keypoints3d->path, sel, meshes,
-                                                             b.mirror.vertex);
+        const std::vector<Eigen::MatrixXd> points =
+            keypoints3d_in_bundle_frame(in, file, set.names, car_frames);
+        const Keypoints3dSelection sel =
+            select_keypoints3d(meshes, points, set.F, b.opt.vote.top, file.string());
+        const KeypointRecord k = keypoints3d_keypoint_record(in, b.manifest.inputs.keypoints3d->path, sel,
+                                                             meshes, b.mirror.vertex);
         Keypoints3dRecord r;
         r.file = b.manifest.inputs.keypoints3d->path;
         r.sha256 = b.manifest.inputs.keypoints3d->sha256;
@@ -741,10 +746,12 @@ void validate_build_options(const BuildOptions& opt) {
   if (!fs::is_directory(opt.cad_dir)) throw Error("'" + opt.cad_dir.string() + "': CAD folder not found");
   const bool annotated = !opt.annotations.empty() || !opt.intrinsics.empty();
   if (!opt.keypoints3d.empty() && !opt.landmarks_from.empty())
-    throw Error("--keypoints3d and --landmarks-from cannot be combined: give one source of the landmark table");
+    throw Error(
+        "--keypoints3d and --landmarks-from cannot be combined: give one source of the landmark table");
   if ((!opt.keypoints3d.empty() || !opt.landmarks_from.empty()) && annotated)
-    throw Error(std::string(opt.keypoints3d.empty() ? "--landmarks-from" : "--keypoints3d") +
-                " and --annotations/--intrinsics cannot be combined: the landmark table comes from one source");
+    throw Error(
+        std::string(opt.keypoints3d.empty() ? "--landmarks-from" : "--keypoints3d") +
+        " and --annotations/--intrinsics cannot be combined: the landmark table comes from one source");
   if (!opt.landmarks_from.empty() && !fs::is_directory(opt.landmarks_from / "kpts_mapping"))
     throw Error("'" + opt.landmarks_from.string() + "': --landmarks-from is not a bundle (no kpts_mapping/)");
   if (!opt.keypoints3d.empty()) {

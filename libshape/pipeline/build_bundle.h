@@ -84,7 +84,7 @@ struct BuildOptions {
   // A shard run that computes nothing and records every car of its slice as failed with this reason: what a
   // job runner writes when the shard's own run was killed (a timeout, a crash), so the failure is recorded.
   std::string mark_failed;
-  std::string until;  // "" (every step), "cluster" or "pca": the last step to run
+  std::string until;            // "" (every step), "cluster" or "pca": the last step to run
   int threads = 2;              // cars at a time, >= 1
   bool allow_failures = false;  // build the bundle from the cars that did not fail
 };

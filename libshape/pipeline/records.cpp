@@ -32,8 +32,14 @@ ConversionRecord make_conversion_record(const std::string& input, const std::str
   c.seconds = r.seconds;
   c.cpu_seconds = r.cpu_seconds;
   const MeshInfo info = mesh_info(r.V, r.F);
-  c.quality = {r.train_iou, info.closed, info.genus, count_flipped_faces(templV, r.V, r.F),
-               count_self_intersections(r.V, r.F), r.cad_mirror_iou, r.flipped_before_repair, r.repair_steps};
+  c.quality = {r.train_iou,
+               info.closed,
+               info.genus,
+               count_flipped_faces(templV, r.V, r.F),
+               count_self_intersections(r.V, r.F),
+               r.cad_mirror_iou,
+               r.flipped_before_repair,
+               r.repair_steps};
   return c;
 }
 
@@ -90,16 +96,25 @@ void from_json(const nlohmann::json& j, ClusterSummary& c) {
 }
 
 void to_json(nlohmann::json& j, const Manifest& m) {
-  j = {{"tool", m.tool},           {"version", m.version},
-       {"created", m.created},     {"complete", m.complete},
-       {"format", m.format},       {"template", m.templ},
-       {"inputs", m.inputs},       {"params", m.params},
-       {"cars", m.cars},           {"clusters", m.clusters},
-       {"landmarks", m.landmarks}, {"landmarks_transfer", m.landmarks_transfer},
+  j = {{"tool", m.tool},
+       {"version", m.version},
+       {"created", m.created},
+       {"complete", m.complete},
+       {"format", m.format},
+       {"template", m.templ},
+       {"inputs", m.inputs},
+       {"params", m.params},
+       {"cars", m.cars},
+       {"clusters", m.clusters},
+       {"landmarks", m.landmarks},
+       {"landmarks_transfer", m.landmarks_transfer},
        {"landmarks_keypoints3d", m.landmarks_keypoints3d},
-       {"keypoints", m.keypoints}, {"files", m.files},
-       {"timings", m.timings},     {"run", m.run},
-       {"shard", m.shard},         {"runtime", m.runtime}};
+       {"keypoints", m.keypoints},
+       {"files", m.files},
+       {"timings", m.timings},
+       {"run", m.run},
+       {"shard", m.shard},
+       {"runtime", m.runtime}};
 }
 
 void from_json(const nlohmann::json& j, Manifest& m) {

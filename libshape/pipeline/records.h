@@ -53,7 +53,7 @@ struct ConversionQuality {
   std::optional<long> genus;  // absent where mesh_info cannot tell (not a manifold)
   int flipped_faces = 0;      // against the template (eval/mesh_quality.h)
   int self_intersections = 0;
-  double cad_mirror_iou = -1;  // DeformResult::cad_mirror_iou (−1: not a symmetric conversion)
+  double cad_mirror_iou = -1;     // DeformResult::cad_mirror_iou (−1: not a symmetric conversion)
   int flipped_before_repair = 0;  // DeformResult::flipped_before_repair
   int repair_steps = 0;           // DeformResult::repair_steps
 };
@@ -75,8 +75,8 @@ struct ConversionRecord {
   ConversionQuality quality;
 };
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ConversionRecord, input, output, prepare, preparation, parameters,
-                                   normalization, losses, surface_faces, iterations, stage_iou, stage_steps, seconds,
-                                   cpu_seconds, quality)
+                                   normalization, losses, surface_faces, iterations, stage_iou, stage_steps,
+                                   seconds, cpu_seconds, quality)
 
 // The record of one conversion of `input`, prepared with `prepare` (which did `preparation`) and deformed
 // with `options`, whose mesh went to `output`: the result's figures and the quality of its mesh (mesh_info,

@@ -176,9 +176,9 @@ SynthSummary write_synth_dataset(const std::filesystem::path& dir, const SynthOp
                      round_to(car.keypoints(k, 2), 1e-6)});
     models[car.name] = pts;
   }
-  write_text_atomically(dir / "keypoints3d.json",
-                        nlohmann::json{{"frame", "cad"}, {"names", keypoint_names()}, {"models", models}}.dump() +
-                            "\n");
+  write_text_atomically(
+      dir / "keypoints3d.json",
+      nlohmann::json{{"frame", "cad"}, {"names", keypoint_names()}, {"models", models}}.dump() + "\n");
 
   summary.cars = o.cars;
   summary.images = n_images;
