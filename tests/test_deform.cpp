@@ -6,6 +6,7 @@
 #include <random>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "libshape/core/error.h"
 #include "libshape/deform/adam.h"
@@ -26,6 +27,7 @@
 #include "libshape/io/read_mesh.h"
 #include "libshape/io/write_mesh.h"
 #include "libshape/mesh/mesh_info.h"
+#include "libshape/pipeline/sha256.h"
 #include "libshape/render/camera.h"
 #include "libshape/synth/thin_part_shapes.h"
 #include "libshape/template/load_template.h"
@@ -451,6 +453,25 @@ TEST(MeanBoxShape, AveragesMeshesScaledToTheUnitBox) {
   const auto again = shape::test::run_cli(cmd);
   EXPECT_NE(again.status, 0);
   EXPECT_NE(again.output.find("mean.obj: exists"), std::string::npos) << again.output;
+  // A second pass starts from it; the record names the file and its hash.
+  Eigen::MatrixXd cad;
+  Eigen::MatrixXi cadF;
+  box({0.9, 0.6, 2.0}, cad, cadF);
+  std::filesystem::create_directories(dir / "cad");
+  shape::write_obj(dir / "cad" / "box.obj", cad, cadF);
+  const std::string deform = "deform --cad '" + (dir / "cad").string() + "' --schedule 16:1e-3:2 --views 4 " +
+                             "--threads 1 --surface-weight 0 --init-mesh '";
+  const auto pass2 = shape::test::run_cli(deform + (dir / "mean.obj").string() + "' --out '" +
+                                          (dir / "pass2").string() + "'");
+  ASSERT_EQ(pass2.status, 0) << pass2.output;
+  std::ifstream in(dir / "pass2" / "box.json");
+  const nlohmann::json rec = nlohmann::json::parse(in);
+  EXPECT_EQ(rec["parameters"]["init"], "shape");
+  EXPECT_EQ(rec["parameters"]["init_shape"]["sha256"], shape::sha256_file(dir / "mean.obj"));
+  const auto missing = shape::test::run_cli(deform + (dir / "none.obj").string() + "' --out '" +
+                                            (dir / "pass3").string() + "'");
+  EXPECT_NE(missing.status, 0);
+  EXPECT_NE(missing.output.find("none.obj"), std::string::npos) << missing.output;
 }
 
 TEST(DeformToTemplate, IsDeterministic) {

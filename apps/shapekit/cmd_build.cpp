@@ -9,12 +9,13 @@
 #include "libshape/core/error.h"
 #include "libshape/deform/deform_preset.h"
 #include "libshape/pipeline/build_bundle.h"
+#include "libshape/pipeline/read_init_shape.h"
 
 namespace {
 
 struct Options {
   shape::BuildOptions build;
-  std::string schedule = "default", eval = "default", shard, normalization = "center";
+  std::string schedule = "default", eval = "default", shard, normalization = "center", init_mesh;
   int views = 0;
   bool quiet = false, log_json = false, no_symmetry = false;
 };
@@ -52,6 +53,9 @@ shapekit::Command cmd(
           ->capture_default_str();
       app.add_option("--views", o->views, "conversion training views (0: the schedule's)")
           ->check(shapekit::int_range(0, 100000));
+      app.add_option("--init-mesh", o->init_mesh,
+                     "start every conversion from this mesh of the template's topology (e.g. shapekit "
+                     "mean-shape of a first build's meshes), scaled to each CAD's box");
       app.add_flag("--no-symmetry", o->no_symmetry,
                    "conversion: let the template's mirror pairs move independently (default: symmetric)");
       app.add_option("--eval", o->eval, "evaluation preset: quick or default")->capture_default_str();
@@ -106,6 +110,10 @@ shapekit::Command cmd(
         shape::BuildOptions b = o->build;
         b.deform = shape::deform_preset(o->schedule, !o->no_symmetry);
         if (o->views > 0) b.deform.views = o->views;
+        if (!o->init_mesh.empty()) {
+          b.deform.init = shape::DeformInit::Shape;
+          b.deform.init_shape = shape::read_init_shape(o->init_mesh);
+        }
         b.eval = shape::eval_preset(o->eval);
         b.cluster.normalization = shape::parse_shape_normalization(o->normalization);
         if (!o->shard.empty()) parse_shard(o->shard, b);

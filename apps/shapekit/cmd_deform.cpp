@@ -26,8 +26,8 @@
 #include "libshape/io/read_mesh.h"
 #include "libshape/io/write_mesh.h"
 #include "libshape/mesh/prepare_cad.h"
+#include "libshape/pipeline/read_init_shape.h"
 #include "libshape/pipeline/records.h"
-#include "libshape/pipeline/sha256.h"
 #include "libshape/template/load_template.h"
 
 namespace fs = std::filesystem;
@@ -77,11 +77,8 @@ shape::DeformOptions make_options(const Options& o) {
   if (o.init == "ellipsoid") d.init = shape::DeformInit::BoundingEllipsoid;
   if (o.init == "shrink-wrap") d.init = shape::DeformInit::ShrinkWrap;
   if (!o.init_mesh.empty()) {
-    Eigen::MatrixXi unused;
     d.init = shape::DeformInit::Shape;
-    shape::read_mesh(o.init_mesh, d.init_shape.V, unused);
-    d.init_shape.file = o.init_mesh;
-    d.init_shape.sha256 = shape::sha256_file(o.init_mesh);
+    d.init_shape = shape::read_init_shape(o.init_mesh);
   }
   shape::validate_deform_options(d);
   return d;
