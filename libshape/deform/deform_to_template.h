@@ -97,7 +97,8 @@ struct DeformOptions {
   // template's side. 0: off. 0.003 leaves none on the 8 test cars at 0.0001 IoU and 0.2 mm Chamfer; stronger
   // weights during the stages cost IoU (docs/conversion.md). Faces still flipped after the stages are
   // repaired: up to orientation_repair_rounds rounds of orientation_repair_steps more steps of the last
-  // stage at its final learning rate, the weight ×10 each round, until none is flipped. 0 rounds: no repair.
+  // stage at its final learning rate, the weight (at least 0.001) ×10 each round, until none is flipped. 0 rounds: no
+  // repair.
   double orientation_weight = 0.003;
   double orientation_margin = 0.1;
   int orientation_repair_rounds = 3;
