@@ -433,6 +433,13 @@ TEST(MeanBoxShape, AveragesMeshesScaledToTheUnitBox) {
   Eigen::MatrixXd flat = A;
   flat.col(0).setZero();
   EXPECT_THROW(shape::mean_box_shape({A, flat}, mean), shape::Error);
+  try {
+    shape::mean_box_shape({A, flat}, mean, {"a.obj", "flat.obj"});
+    ADD_FAILURE() << "a flat mesh was averaged";
+  } catch (const shape::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("flat.obj"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(shape::mean_box_shape({A}, mean, {"a.obj", "b.obj"}), shape::Error);
   Eigen::MatrixXd nan = A;
   nan(3, 1) = std::nan("");
   EXPECT_THROW(shape::mean_box_shape({nan}, mean), shape::Error);

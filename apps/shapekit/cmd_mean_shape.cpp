@@ -32,14 +32,13 @@ shapekit::Command cmd(
           throw shape::Error(o->out + ": exists; mean-shape does not replace a file");
         const shape::MeshSet set = shape::load_mesh_set(o->meshes);
         std::vector<Eigen::MatrixXd> meshes;
+        std::vector<std::string> files;
         for (int i = 0; i < set.size(); ++i) {
           meshes.push_back(set.vertices_of(i));
-          const Eigen::RowVector3d extent =
-              meshes.back().colwise().maxCoeff() - meshes.back().colwise().minCoeff();
-          if (!(extent.minCoeff() > 0)) throw shape::Error(set.files[i].string() + ": flat along an axis");
+          files.push_back(set.files[i].string());
         }
         Eigen::MatrixXd mean;
-        shape::mean_box_shape(meshes, mean);
+        shape::mean_box_shape(meshes, mean, files);
         shape::write_mesh(o->out, mean, set.F);
         std::printf("wrote %s: the mean of %d meshes (%d vertices), each scaled to the unit box\n",
                     o->out.c_str(), set.size(), set.vertices());

@@ -6,13 +6,17 @@
 
 namespace shape {
 
-void mean_box_shape(const std::vector<Eigen::MatrixXd>& meshes, Eigen::MatrixXd& mean) {
+void mean_box_shape(const std::vector<Eigen::MatrixXd>& meshes, Eigen::MatrixXd& mean,
+                    const std::vector<std::string>& names) {
   if (meshes.empty()) throw Error("mean_box_shape: no mesh");
+  if (!names.empty() && names.size() != meshes.size())
+    throw Error("mean_box_shape: " + std::to_string(names.size()) + " names for " +
+                std::to_string(meshes.size()) + " meshes");
   const Eigen::Index n = meshes.front().rows();
   Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(n, 3);
   for (size_t j = 0; j < meshes.size(); ++j) {
     const Eigen::MatrixXd& V = meshes[j];
-    const std::string which = "mean_box_shape: mesh " + std::to_string(j);
+    const std::string which = names.empty() ? "mean_box_shape: mesh " + std::to_string(j) : names[j];
     if (V.rows() != n || V.cols() != 3 || n == 0)
       throw Error(which + " is " + std::to_string(V.rows()) + "×" + std::to_string(V.cols()) + ", expected " +
                   std::to_string(n) + "×3");
