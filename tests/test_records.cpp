@@ -246,8 +246,9 @@ template <typename T>
 void expect_every_leaf_changes_the_key(const T& base, const std::function<std::string(const T&)>& key) {
   const std::string base_key = key(base);
   const json flat = json(base).flatten();
-  std::vector<std::string> init_names;
+  std::vector<std::string> init_names, plane_names;
   for (const auto& [value, name] : shape_json_enum_names(shape::DeformInit{})) init_names.push_back(name);
+  for (const auto& [value, name] : shape_json_enum_names(shape::MirrorPlane{})) plane_names.push_back(name);
   for (const auto& [pointer, value] : flat.items()) {
     json changed = flat;
     if (value.is_boolean())
@@ -258,6 +259,8 @@ void expect_every_leaf_changes_the_key(const T& base, const std::function<std::s
       changed[pointer] = value.template get<double>() * 2 + 1;
     else if (value.is_string() && pointer == "/init")
       changed[pointer] = value == init_names[0] ? init_names[1] : init_names[0];
+    else if (value.is_string() && pointer == "/mirror_plane")
+      changed[pointer] = value == plane_names[0] ? plane_names[1] : plane_names[0];
     else if (value.is_string())
       changed[pointer] = value.template get<std::string>() + "+x";
     else

@@ -286,7 +286,7 @@ TEST(DeformToTemplate, SymmetricConversionIsExactlyMirrorSymmetric) {
   Eigen::MatrixXd B;
   Eigen::MatrixXi BF;
   lopsided_box(B, BF);
-  B.rowwise() += Eigen::RowVector3d(3.0, -1.0, 7.0);  // the plane is the CAD's box centre, not x = 0
+  B.rowwise() += Eigen::RowVector3d(3.0, -1.0, 7.0);  // the plane is the body's x = 3, not x = 0
   shape::DeformOptions o;
   o.views = 16;
   o.views_per_iteration = 8;
@@ -300,6 +300,11 @@ TEST(DeformToTemplate, SymmetricConversionIsExactlyMirrorSymmetric) {
     const shape::MirrorMap mm = shape::mirror_map(T, TF);
     const auto r = shape::deform_to_template(B, BF, T, TF, o);
     EXPECT_GT(r.train_iou, 0.85) << grid;
+    // The body's own plane (mesh/sagittal_plane.h), not the box's centre, which the block moves by 7.5 cm.
+    ASSERT_TRUE(r.mirror_plane.has_value());
+    EXPECT_NEAR(r.center.x(), 3.0, 2e-3) << grid;
+    EXPECT_EQ(r.center.x(), r.mirror_plane->offset);
+    EXPECT_NEAR(r.mirror_plane->box_center, 3.075, 1e-12);
     const double plane = r.center.x(), tol = 1e-12 * (B.colwise().maxCoeff() - B.colwise().minCoeff()).norm();
     double worst = 0;
     for (Eigen::Index i = 0; i < r.V.rows(); ++i) {
@@ -312,13 +317,14 @@ TEST(DeformToTemplate, SymmetricConversionIsExactlyMirrorSymmetric) {
     EXPECT_LT(shape::mirror_asymmetry(r.V, mm.vertex, plane), tol);
     // The CAD's block on one side shows in its mirror agreement.
     EXPECT_GT(r.cad_mirror_iou, 0.5);
-    EXPECT_LT(r.cad_mirror_iou, 0.97);
+    EXPECT_LT(r.cad_mirror_iou, 0.98);
     // Without symmetry the same options give a lopsided result.
     auto off = o;
     off.symmetry = false;
     const auto a = shape::deform_to_template(B, BF, T, TF, off);
     EXPECT_GT(shape::mirror_asymmetry(a.V, mm.vertex, plane), 1e-3) << grid;
     EXPECT_EQ(a.cad_mirror_iou, -1);
+    EXPECT_FALSE(a.mirror_plane.has_value());
   }
   // A template without a mirror map: symmetric conversion refuses it and says how to go on.
   Eigen::MatrixXd T;

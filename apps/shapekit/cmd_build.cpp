@@ -7,6 +7,7 @@
 #include "apps/shapekit/prepare_options.h"
 #include "apps/shapekit/validators.h"
 #include "libshape/core/error.h"
+#include "libshape/deform/deform_options_json.h"
 #include "libshape/deform/deform_preset.h"
 #include "libshape/pipeline/build_bundle.h"
 #include "libshape/pipeline/read_init_shape.h"
@@ -15,7 +16,8 @@ namespace {
 
 struct Options {
   shape::BuildOptions build;
-  std::string schedule = "default", eval = "default", shard, normalization = "center", init_mesh;
+  std::string schedule = "default", eval = "default", shard, normalization = "center", init_mesh,
+              mirror_plane = "search";
   int views = 0;
   bool quiet = false, log_json = false, no_symmetry = false;
 };
@@ -58,6 +60,7 @@ shapekit::Command cmd(
                      "mean-shape of a first build's meshes), scaled to each CAD's box");
       app.add_flag("--no-symmetry", o->no_symmetry,
                    "conversion: let the template's mirror pairs move independently (default: symmetric)");
+      shapekit::add_mirror_plane_option(app, o->mirror_plane);
       app.add_option("--eval", o->eval, "evaluation preset: quick or default")->capture_default_str();
       app.add_option("--clusters", b.cluster.k, "number of shape clusters")
           ->capture_default_str()
@@ -110,6 +113,7 @@ shapekit::Command cmd(
         shape::BuildOptions b = o->build;
         b.deform = shape::deform_preset(o->schedule, !o->no_symmetry);
         if (o->views > 0) b.deform.views = o->views;
+        b.deform.mirror_plane = nlohmann::json(o->mirror_plane).get<shape::MirrorPlane>();
         if (!o->init_mesh.empty()) {
           b.deform.init = shape::DeformInit::Shape;
           b.deform.init_shape = shape::read_init_shape(o->init_mesh);

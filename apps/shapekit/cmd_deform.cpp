@@ -36,7 +36,7 @@ namespace {
 
 struct Options {
   std::vector<std::string> cad;
-  std::string out, templ, schedule = "default", init, cameras, init_mesh;
+  std::string out, templ, schedule = "default", init, cameras, init_mesh, mirror_plane = "search";
   int views = 0, res = 0, iters = 0, threads = 2, views_per_iteration = -1, surface_views = 0,
       surface_res = 0, plateau_window = -1, surface_query_interval = 0, orientation_repair_rounds = -1;
   double surface_weight = -1, repeat_below_iou = -1, plateau_min_gain = -1, orientation_weight = -1;
@@ -61,6 +61,7 @@ shape::DeformOptions make_options(const Options& o) {
   if (o.surface_query_interval > 0) d.surface_query_interval = o.surface_query_interval;
   if (o.plateau_window >= 0) d.plateau_window = o.plateau_window;
   if (o.plateau_min_gain >= 0) d.plateau_min_gain = o.plateau_min_gain;
+  d.mirror_plane = nlohmann::json(o.mirror_plane).get<shape::MirrorPlane>();
   std::string cameras = o.cameras;
   if (cameras.empty() && o.reference) {
     // SoftRas's own cameras where the shared data has them; otherwise the Fibonacci stand-in.
@@ -183,6 +184,7 @@ shapekit::Command cmd(
       app.add_flag("--no-symmetry", o->no_symmetry,
                    "let the template's mirror pairs move independently (default: the result is exactly "
                    "mirror-symmetric about the width axis and half the views are rendered)");
+      shapekit::add_mirror_plane_option(app, o->mirror_plane);
       shapekit::add_prepare_options(app, o->prepare);
       return [o] {
         shape::check_frame_options(o->prepare.frame, "shapekit deform");
@@ -209,6 +211,10 @@ shapekit::Command cmd(
                           j.seconds, j.cpu_seconds, j.quality.flipped_faces, j.quality.self_intersections);
             line = buf;
             line += "\n      frame: " + shape::describe(j.preparation.frame);
+            if (j.quality.mirror_plane) {
+              const std::string warning = shape::asymmetry_warning(*j.quality.mirror_plane);
+              if (!warning.empty()) line += "\n      " + warning;
+            }
           } catch (const std::exception& e) {
             errors[i] = e.what();
             line = "FAIL " + files[i].string() + ": " + e.what();

@@ -1,6 +1,6 @@
 #pragma once
 // The CAD-preparation options `deform` and `build` share (libshape/mesh/prepare_cad.h): the CAD set's
-// axes and unit, and the face budget above which it is decimated.
+// axes and unit, and the face budget above which it is decimated; and the conversion's mirror plane.
 #include <CLI/CLI.hpp>
 
 #include "apps/shapekit/validators.h"
@@ -20,8 +20,8 @@ inline void add_prepare_options(CLI::App& app, shape::PrepareOptions& p) {
       ->check(shapekit::finite_range(0, 1e6));  // 0: not stated
   app.add_flag(
       "--center", p.frame.center,
-      "move each model's bounding-box centre to the origin (default: keep the CAD's origin, to which "
-      "pose annotations refer)");
+      "move each model's origin to its bounding-box centre in height and length and to its sagittal "
+      "(mirror) plane in width (default: keep the CAD's origin, to which pose annotations refer)");
   app.add_option("--max-faces", p.max_faces,
                  "decimate a CAD model above this many faces after clean-up (0: never)")
       ->capture_default_str()
@@ -30,6 +30,15 @@ inline void add_prepare_options(CLI::App& app, shape::PrepareOptions& p) {
                  "close open shells (window holes): fill boundary loops of up to N corners (0: off)")
       ->capture_default_str()
       ->check(shapekit::int_range(0, 1000000));
+}
+
+// `deform` and `build`: where a symmetric conversion's mirror plane goes (DeformOptions::mirror_plane).
+inline void add_mirror_plane_option(CLI::App& app, std::string& mirror_plane) {
+  app.add_option("--mirror-plane", mirror_plane,
+                 "symmetric conversion's mirror plane: search (the CAD's sagittal plane, robust to one-sided "
+                 "parts) or box (the bounding box's centre in x)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"search", "box"}));
 }
 
 }  // namespace shapekit

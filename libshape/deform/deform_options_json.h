@@ -5,7 +5,8 @@
 // only one: a field of DeformOptions left out of it would let a changed option reuse conversions made
 // without it, so a new field goes here in the same change (tests/test_records.cpp perturbs every field this
 // list writes and checks that the key changes).
-// from_json throws nlohmann's exceptions on a missing key or a wrong type, shape::Error on an unknown init.
+// from_json throws nlohmann's exceptions on a missing key or a wrong type, shape::Error on an unknown init or
+// mirror_plane.
 #include <nlohmann/json.hpp>
 
 #include "libshape/core/json_util.h"
@@ -17,6 +18,8 @@ SHAPE_JSON_ENUM(DeformInit, {{DeformInit::Template, "template"},
                              {DeformInit::BoundingEllipsoid, "bounding_ellipsoid"},
                              {DeformInit::ShrinkWrap, "shrink_wrap"},
                              {DeformInit::Shape, "shape"}})
+
+SHAPE_JSON_ENUM(MirrorPlane, {{MirrorPlane::Search, "search"}, {MirrorPlane::Box, "box"}})
 
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(DeformStage, resolution, sigma, iterations)
 
@@ -38,6 +41,7 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(DeformOptions, views, camera_angles, views_pe
                                    orientation_margin, orientation_repair_rounds, orientation_repair_steps,
                                    repeat_below_iou, repeat_min_gain, max_stage_repeats, plateau_window,
                                    plateau_min_gain, lr, beta1, beta2, stage_end_lr, init, shrink_wrap,
-                                   init_shape, init_fill, cull_eps, seed, symmetry)
+                                   init_shape, init_fill, cull_eps, seed, symmetry,
+                                   mirror_plane)
 
 }  // namespace shape

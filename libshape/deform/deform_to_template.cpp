@@ -169,9 +169,19 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
 
   DeformResult r;
   r.center = 0.5 * (lo + hi);
-  r.scale = 1.0 / (hi - lo).maxCoeff();
+  Eigen::Vector3d extent = hi - lo;
+  if (o.symmetry) {
+    // The mirror plane is the normalization's x = 0; the box is widened to be symmetric about it.
+    const SagittalPlaneOptions sagittal;
+    r.mirror_plane = o.mirror_plane == MirrorPlane::Search
+                         ? sagittal_plane(cadV, cadF, sagittal, "deform: CAD")
+                         : sagittal_plane_at(cadV, cadF, r.center.x(), sagittal, "deform: CAD");
+    r.center.x() = r.mirror_plane->offset;
+    extent.x() = 2 * std::max(hi.x() - r.center.x(), r.center.x() - lo.x());
+  }
+  r.scale = 1.0 / extent.maxCoeff();
   const Eigen::MatrixXd cadN = (cadV.rowwise() - r.center.transpose()) * r.scale;
-  const Eigen::Vector3d half = 0.5 * (hi - lo) * r.scale;
+  const Eigen::Vector3d half = 0.5 * extent * r.scale;
 
   Eigen::MatrixXd V0 = initial_shape(templV, half, o);
   std::vector<bool> surface_faces;

@@ -4,7 +4,9 @@
 // (render/rasterize_faces.h) from many views, after SoftRas's demo_deform (Liu et al., ICCV 2019).
 //
 // The CAD is normalized first: centred on its bounding-box centre and scaled so that its longest side is
-// 1 (the box [−0.5, 0.5]³, SoftRas's framing at camera distance 2.732). Vertices are parametrized as in
+// 1 (the box [−0.5, 0.5]³, SoftRas's framing at camera distance 2.732). A symmetric conversion centres x on
+// the CAD's sagittal plane instead (mesh/sagittal_plane.h; DeformOptions::mirror_plane), the box made
+// symmetric about it with the larger of the two half-widths, so that it still holds the CAD. Vertices are parametrized as in
 // SoftRas: v = sign(v₀)·sigmoid(logit|v₀| + displace), re-centred on a free centre c = tanh(centre), so the
 // shape stays inside the unit box (−1, 1)³. The loss is the mean over views of 1 − IoU(soft, target) plus
 // weighted uniform-Laplacian and flatten (dihedral) regularizers, minimized with Adam. The pieces have their
@@ -19,13 +21,16 @@
 // outside a parallel region; gradients are summed in view order, so the thread count does not matter).
 // Throws shape::Error when the CAD has no finite non-degenerate face, a coordinate is not finite, the
 // template is not closed genus 0, an option is out of range, the loss becomes NaN, or symmetry is on and
-// the template has no mirror map (e.g. SoftRas's sphere; the message says to turn symmetry off).
+// the template has no mirror map (e.g. SoftRas's sphere; the message says to turn symmetry off) or the CAD
+// has no width (sagittal_plane's errors).
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "libshape/deform/shrink_wrap.h"
+#include "libshape/mesh/sagittal_plane.h"
 
 namespace shape {
 
@@ -52,6 +57,12 @@ enum class DeformInit {
 struct InitShape {
   Eigen::MatrixXd V;
   std::string file, sha256;
+};
+
+// Where a symmetric conversion puts its mirror plane on the CAD's width axis.
+enum class MirrorPlane {
+  Search,  // the CAD's sagittal plane (mesh/sagittal_plane.h, default options): robust to one-sided parts
+  Box,     // the bounding box's centre (the behaviour before the search)
 };
 
 struct DeformOptions {
@@ -136,6 +147,10 @@ struct DeformOptions {
   // views_per_iteration still counts views, a pair counting two, so a step renders about half as many.
   // Off: the template's vertices move independently from the Fibonacci views (the behaviour before).
   bool symmetry = true;
+  // Symmetric conversions: the plane x = c mirrored about, the CAD's sagittal plane (Search) or its box
+  // centre (Box); the normalization's centre in x is c either way, and the result records the plane and
+  // the CAD's asymmetry about it (DeformResult::mirror_plane). Unused without symmetry.
+  MirrorPlane mirror_plane = MirrorPlane::Search;
 };
 
 // SoftRas's demo_deform configuration: 120 views at 64×64, σ = 1e-4, 2000 iterations at a constant lr,
@@ -162,6 +177,10 @@ struct DeformResult {
   // mirror camera pairs of the hard-silhouette IoU between one camera's target and its partner's flipped
   // (1 for a CAD symmetric about the plane; at the last stage's resolution); −1 when no pair was used.
   double cad_mirror_iou = -1;
+  // Symmetric conversions: the plane mirrored about (offset, CAD frame, metres) with the CAD's box centre
+  // and its asymmetry figures there (mesh/sagittal_plane.h: sagittal_plane, or sagittal_plane_at the box
+  // centre for MirrorPlane::Box); absent otherwise.
+  std::optional<SagittalPlane> mirror_plane;
   int flipped_before_repair = 0;  // faces flipped against the template after the stages
   int repair_steps = 0;           // Adam steps of the final orientation repair (part of `iterations`)
   double seconds = 0;             // wall time of the optimization

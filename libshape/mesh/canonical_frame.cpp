@@ -10,6 +10,7 @@
 #include <Eigen/Geometry>
 
 #include "libshape/core/error.h"
+#include "libshape/mesh/sagittal_plane.h"
 #include "libshape/mesh/sample_surface.h"
 
 namespace shape {
@@ -262,7 +263,14 @@ CanonicalFrame canonical_frame(const Eigen::MatrixXd& V, const Eigen::MatrixXi& 
     f.unit = o.unit;
     f.scale_source = "stated";
   }
-  if (o.center) f.translation = -f.scale * (f.rotation * (0.5 * (lo + hi)));
+  if (o.center) {
+    // Height and length on the box's centre, the width on the sagittal plane (the mirror plane of a
+    // symmetric conversion), which a one-sided part does not move.
+    f.translation = -f.scale * (f.rotation * (0.5 * (lo + hi)));
+    Eigen::MatrixXd C;
+    apply_frame(f, V, C);
+    f.translation.x() -= sagittal_plane(C, F, SagittalPlaneOptions(), what).offset;
+  }
   return f;
 }
 

@@ -5,7 +5,9 @@
 // Canonical frame (ApolloCar3D's own, measured on its 79 CAD files): metres; x the car's width; y its
 // height with the ground at +y and the roof at −y (the camera convention, y pointing down); z its length
 // with the front at +z. The origin is the CAD's own (pose annotations such as ApolloCar3D's refer to it)
-// unless `center` is asked for, which puts the bounding box's centre there. A CAD point p maps to
+// unless `center` is asked for, which puts the bounding box's centre there in height and length and the
+// CAD's sagittal plane (mesh/sagittal_plane.h) there in width: x = 0 is then the model's mirror plane,
+// which a one-sided part does not move as it moves the box's centre. A CAD point p maps to
 //     canonical = scale · rotation · p + translation,
 // rotation a proper rotation (det +1) that permutes and flips axes, so a model is never mirrored.
 //
@@ -49,7 +51,8 @@ struct FrameOptions {
   std::string front;    // the CAD's front direction, e.g. "-x"
   std::string unit;     // m, cm, mm, in, ft
   double length = 0;    // metres of the length extent; exclusive with unit
-  bool center = false;  // move the bounding box's centre to the origin (else the translation is zero)
+  bool center = false;  // move the origin to the box's centre in y and z, the sagittal plane in x (else
+                        // the translation is zero)
 };
 
 // Validates the options. Throws shape::Error naming `what` (the file or the command) on a bad axis or unit,
@@ -103,7 +106,7 @@ CanonicalFrame canonical_frame_from_json(const nlohmann::json& j, const std::str
 
 // Computes the transform of one CAD model (V n×3, F m×3 in its own frame and unit) from the options.
 // Throws shape::Error naming `what` on bad options (check_frame_options), an empty mesh or one of zero
-// extent along the length axis.
+// extent along the length axis, and with `center` as sagittal_plane does (e.g. no width).
 CanonicalFrame canonical_frame(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
                                const FrameOptions& options, const std::string& what);
 

@@ -23,6 +23,7 @@
 #include "libshape/landmarks/kpts_mapping.h"
 #include "libshape/landmarks/landmark_job.h"
 #include "libshape/landmarks/transfer_landmarks.h"
+#include "libshape/mesh/sagittal_plane.h"
 #include "libshape/pca/shape_space.h"
 #include "libshape/pipeline/sha256.h"
 #include "libshape/pipeline/step_cache.h"
@@ -239,6 +240,10 @@ ConversionRecord convert_car(const Build& b, const Car& car, Source& how) {
         const CadPreparation prep = prepare_cad(rawV, rawF, b.opt.prepare, car.cad.string(), V, F);
         b.log.note(car.model.name + ": frame: " + describe(prep.frame));
         const DeformResult r = deform_to_template(V, F, b.TV, b.TF, b.opt.deform);
+        if (r.mirror_plane) {
+          const std::string warning = asymmetry_warning(*r.mirror_plane);
+          if (!warning.empty()) b.log.note(car.model.name + ": " + warning);
+        }
         write_obj(b.opt.out / rel, r.V, r.F);
         return std::make_pair(
             std::vector<std::string>{rel},

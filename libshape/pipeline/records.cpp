@@ -39,7 +39,8 @@ ConversionRecord make_conversion_record(const std::string& input, const std::str
                count_self_intersections(r.V, r.F),
                r.cad_mirror_iou,
                r.flipped_before_repair,
-               r.repair_steps};
+               r.repair_steps,
+               r.mirror_plane};
   return c;
 }
 

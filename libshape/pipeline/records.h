@@ -56,9 +56,13 @@ struct ConversionQuality {
   double cad_mirror_iou = -1;     // DeformResult::cad_mirror_iou (−1: not a symmetric conversion)
   int flipped_before_repair = 0;  // DeformResult::flipped_before_repair
   int repair_steps = 0;           // DeformResult::repair_steps
+  // DeformResult::mirror_plane: the plane mirrored about, the box centre and the CAD's asymmetry figures
+  // (mesh/sagittal_plane.h); null when the conversion was not symmetric.
+  std::optional<SagittalPlane> mirror_plane;
 };
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ConversionQuality, train_iou, closed, genus, flipped_faces,
-                                   self_intersections, cad_mirror_iou, flipped_before_repair, repair_steps)
+                                   self_intersections, cad_mirror_iou, flipped_before_repair, repair_steps,
+                                   mirror_plane)
 
 struct ConversionRecord {
   std::string input;           // the CAD file

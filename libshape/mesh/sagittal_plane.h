@@ -1,0 +1,90 @@
+#pragma once
+// The CAD's sagittal plane: the plane x = c of the canonical frame (mesh/canonical_frame.h, x the width)
+// about which the model is most nearly its own mirror image, and how far from a mirror image it is there.
+// Symmetric conversion (deform/deform_to_template.h) mirrors about this plane instead of the bounding box's
+// centre, which a one-sided part (a single exhaust, a mirror folded out on one side, a ladder) moves off the
+// body's own plane.
+//
+// Method: `samples` area-uniform points p on the surface (mesh/sample_surface.h, fixed seed); for a plane
+// x = c each is mirrored, p' = (2c − p.x, p.y, p.z), and its distance to the surface taken (CGAL AABB tree,
+// mesh/closest_point_tree.h). The plane's score is a robust mean: the mean of the smallest `keep` share of
+// those distances, so the samples of a one-sided part, whose mirror images land in the air, are left out
+// rather than dragging the plane towards them. c is scanned on `scan_steps` points over the box centre ±
+// `search` × the width, then refined by golden-section search in the bracket around the best point to
+// `tolerance` × the width.
+//
+// Only a translation along x: the canonical frame has already fixed the axes (up detected from the ground
+// contact or stated, the length axis from the box or stated), so the plane's normal is the frame's x axis
+// by construction; a yaw of the CAD within its own frame would be a modelling error of the CAD, and the
+// measurement on the ApolloCar3D cars (docs/conversion.md, "The sagittal plane") found none worth
+// correcting.
+//
+// Asymmetry figures (at the plane found, and at the box centre for comparison), relative to the model's
+// size (its longest bounding-box extent, the conversion's unit length):
+//   asymmetry     = robust mean distance / size;
+//   far_share     = share of samples whose mirror image is farther than far_threshold × size from the
+//                   surface: the part of the surface that has no mirror partner (one-sided parts).
+#include <cstdint>
+#include <string>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+namespace shape {
+
+struct SagittalPlaneOptions {
+  int samples = 2000;
+  std::uint64_t seed = 0;
+  double keep = 0.9;             // share of the smallest distances the robust mean is taken over, (0, 1]
+  double search = 0.15;          // half range of the scan, × the width, [0, 1]; 0: the box centre itself
+  int scan_steps = 41;           // points of the coarse scan (odd: the box centre is one), ≥ 3
+  double tolerance = 1e-4;       // refinement stops when the bracket is below this × the width, > 0
+  double far_threshold = 0.01;   // × size: a mirrored sample farther than this counts as unpaired, > 0
+};
+
+struct SagittalPlane {
+  double offset = 0;          // c: the plane x = c (metres, the input's frame)
+  double box_center = 0;      // the bounding box's centre in x (metres)
+  double size = 0;            // longest bounding-box extent (metres): the unit of the relative figures
+  double distance = 0;        // robust mean mirror distance at c (metres)
+  double asymmetry = 0;       // distance / size
+  double far_share = 0;       // share of samples farther than far_threshold × size at c, [0, 1]
+  double far_threshold = 0;   // that threshold (metres)
+  double box_asymmetry = 0;   // asymmetry at the box centre (equal to asymmetry when c is the box centre)
+  bool at_search_limit = false;  // the best scan point was an end of the range (the optimum may lie beyond)
+};
+// Keys: the field names.
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(SagittalPlane, offset, box_center, size, distance, asymmetry, far_share,
+                                   far_threshold, box_asymmetry, at_search_limit)
+
+// Finds the sagittal plane of the mesh V n×3, F m×3 (a soup is fine; faces of zero area are ignored) in
+// the canonical frame, as described above. Deterministic for given inputs and options (the queries run in
+// parallel with OpenMP when called outside a parallel region; each distance is computed alone and the
+// statistic sorts them, so the thread count does not change the result). `what` (the file) is named in
+// every error.
+// Throws shape::Error naming `what` when V is not n×3 or F not m×3, a coordinate is not finite, an index
+// is out of range, no face has positive area, the model has no width (zero x extent), or an option is out
+// of range (samples < 1, keep outside (0, 1], search outside [0, 1], scan_steps < 3, tolerance or
+// far_threshold not > 0 and finite).
+SagittalPlane sagittal_plane(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
+                             const SagittalPlaneOptions& options, const std::string& what);
+
+// The same figures for the given plane x = c (no search; offset = c, at_search_limit false), e.g. the
+// bounding box's centre. Throws as sagittal_plane does, and when c is not finite.
+SagittalPlane sagittal_plane_at(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, double c,
+                                const SagittalPlaneOptions& options, const std::string& what);
+
+// What is reported to the user (the conversion's log): a far share above kNotableFarShare (more than 5 %
+// of the surface has no mirror image within far_threshold, e.g. a large one-sided part), or a plane more
+// than kNotableOffset × size from the box's centre (a one-sided part moved the box; about 1 cm on a car).
+// None of the 79 ApolloCar3D cars has the first, 2 have the second (docs/conversion.md, "The sagittal
+// plane").
+constexpr double kNotableFarShare = 0.05;
+constexpr double kNotableOffset = 0.002;
+
+// One line for the log when p is notable as above, e.g. "asymmetric CAD: mirror plane x = 0.012 m, 0.034 m
+// from the box centre; 7.2 % of the surface has no mirror image within 0.045 m; robust mirror distance
+// 0.0031 m"; empty otherwise.
+std::string asymmetry_warning(const SagittalPlane& p);
+
+}  // namespace shape
