@@ -15,9 +15,10 @@
 //
 // Only a translation along x: the canonical frame has already fixed the axes (up detected from the ground
 // contact or stated, the length axis from the box or stated), so the plane's normal is the frame's x axis
-// by construction; a yaw of the CAD within its own frame would be a modelling error of the CAD, and the
-// measurement on the ApolloCar3D cars (docs/conversion.md, "The sagittal plane") found none worth
-// correcting.
+// by construction, and turning the plane would turn the converted car against the pose annotations that
+// refer to the CAD's frame. A yaw of the CAD within its own frame is measured, not corrected (`shapekit
+// sagittal --yaw-scan`): on the 79 ApolloCar3D cars 77 are most symmetric at yaw 0 on a 0.5° grid over
+// ±2°, 2 at ±0.5° (docs/conversion.md, "The sagittal plane").
 //
 // Asymmetry figures (at the plane found, and at the box centre for comparison), relative to the model's
 // size (its longest bounding-box extent, the conversion's unit length):
