@@ -176,8 +176,10 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
     r.mirror_plane = o.mirror_plane == MirrorPlane::Search
                          ? sagittal_plane(cadV, cadF, sagittal, "deform: CAD")
                          : sagittal_plane_at(cadV, cadF, r.center.x(), sagittal, "deform: CAD");
-    r.center.x() = r.mirror_plane->offset;
-    extent.x() = 2 * std::max(hi.x() - r.center.x(), r.center.x() - lo.x());
+    if (r.mirror_plane->offset != r.center.x()) {
+      r.center.x() = r.mirror_plane->offset;
+      extent.x() = 2 * std::max(hi.x() - r.center.x(), r.center.x() - lo.x());
+    }
   }
   r.scale = 1.0 / extent.maxCoeff();
   const Eigen::MatrixXd cadN = (cadV.rowwise() - r.center.transpose()) * r.scale;
