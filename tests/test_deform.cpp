@@ -246,6 +246,18 @@ TEST(DeformObjective, GradientMatchesFiniteDifferences) {
   bad.flatten = -1;
   EXPECT_THROW(shape::DeformObjective(B, BF, T, TF, shape::sphere_cameras(3, 2.732, 15.0), bad, {}),
                shape::Error);
+  // A template with a degenerate face has no reference orientation there: refused only when the barrier
+  // is weighted, at construction or when the weight is first raised.
+  Eigen::MatrixXd flat = S;
+  flat.row(TF(0, 1)) = flat.row(TF(0, 0));
+  auto unweighted = w;
+  unweighted.orientation = 0;
+  shape::DeformObjective plain(B, BF, flat, TF, shape::sphere_cameras(3, 2.732, 15.0), unweighted, {});
+  plain.set_stage(32, 2e-3, 1e-4);
+  EXPECT_EQ(plain.evaluate(T, views, g).orientation, 0.0);
+  EXPECT_THROW(plain.set_orientation_weight(0.01), shape::Error);
+  EXPECT_THROW(shape::DeformObjective(B, BF, flat, TF, shape::sphere_cameras(3, 2.732, 15.0), w, {}),
+               shape::Error);
 }
 
 TEST(SurfaceAttraction, GradientMatchesFiniteDifferences) {

@@ -50,15 +50,17 @@ DeformObjective::DeformObjective(const Eigen::MatrixXd& cadV, const Eigen::Matri
       cameras_(std::move(cameras)),
       w_(checked(weights)),
       reg_(n_, templF),
-      // ε: a millionth of the normalized CAD's squared size (longest side 1 there), far below any face the
-      // template's 2700 faces make of it, so the barrier's cosine is exact but for collapsing faces.
-      orientation_(templV, templF, w_.orientation_margin, 1e-6) {
+      templV_(templV) {
   if (cameras_.empty()) throw Error("deform objective: need at least one camera");
   if (w_.surface > 0) surface_.emplace(cadV, cadF, surface_faces, w_.surface_epsilon);
+  set_orientation_weight(w_.orientation);
 }
 
 void DeformObjective::set_orientation_weight(double w) {
   if (!(w >= 0 && std::isfinite(w))) throw Error("deform objective: loss weights must be finite and ≥ 0");
+  // ε: a millionth of the normalized CAD's squared size (longest side 1 there), far below any face the
+  // template's 2700 faces make of it, so the barrier's cosine is exact but for collapsing faces.
+  if (w > 0 && !orientation_) orientation_.emplace(templV_, F_, w_.orientation_margin, 1e-6);
   w_.orientation = w;
 }
 
@@ -139,7 +141,7 @@ DeformLoss DeformObjective::evaluate(const Eigen::MatrixXd& V, const std::vector
   L.laplacian = reg_.accumulate_laplacian(V, w_.laplacian, &dE_dV);
   L.flatten = reg_.accumulate_flatten(V, w_.flatten, &dE_dV);
   if (surface_) L.surface = surface_->accumulate(V, w_.surface, &dE_dV);
-  if (w_.orientation > 0) L.orientation = orientation_.accumulate(V, w_.orientation, &dE_dV);
+  if (w_.orientation > 0) L.orientation = orientation_->accumulate(V, w_.orientation, &dE_dV);
   L.total = L.iou + w_.laplacian * L.laplacian + w_.flatten * L.flatten + w_.surface * L.surface +
             w_.orientation * L.orientation;
   return L;

@@ -40,8 +40,9 @@ class DeformObjective {
   // template (closed, consistently oriented manifold; its face normals are the orientation barrier's
   // reference); cameras: the training views (≥ 1). surface_faces: the CAD faces the 3D term attracts to
   // (all when empty; unused when weights.surface = 0).
-  // Throws shape::Error when cameras is empty, a weight is negative or not finite, or as MeshRegularizers,
-  // SurfaceAttraction and OrientationBarrier do.
+  // Throws shape::Error when cameras is empty, a weight is negative or not finite, or as MeshRegularizers
+  // and SurfaceAttraction do, and as OrientationBarrier does when weights.orientation > 0 (the barrier is
+  // built only when it is weighted, so a template with a degenerate face serves without it).
   DeformObjective(const Eigen::MatrixXd& cadV, const Eigen::MatrixXi& cadF, const Eigen::MatrixXd& templV,
                   const Eigen::MatrixXi& templF, std::vector<Camera> cameras,
                   const DeformObjectiveWeights& weights, const std::vector<bool>& surface_faces);
@@ -57,7 +58,8 @@ class DeformObjective {
   DeformLoss evaluate(const Eigen::MatrixXd& V, const std::vector<int>& views, Eigen::MatrixXd& dE_dV);
 
   // The orientation barrier's weight for the following evaluate() calls (the final repair raises it).
-  // Throws shape::Error when w is negative or not finite.
+  // Builds the barrier the first time w > 0. Throws shape::Error when w is negative or not finite, or as
+  // OrientationBarrier does then (e.g. a degenerate template face).
   void set_orientation_weight(double w);
 
   const std::vector<Camera>& cameras() const { return cameras_; }
@@ -97,7 +99,8 @@ class DeformObjective {
   DeformObjectiveWeights w_;
   MeshRegularizers reg_;
   std::optional<SurfaceAttraction> surface_;
-  OrientationBarrier orientation_;
+  Eigen::MatrixXd templV_;  // the barrier's reference, kept to build it when it is first weighted
+  std::optional<OrientationBarrier> orientation_;
   SoftRasterSettings raster_;
   std::vector<std::vector<double>> targets_;
   std::vector<int> partner_;                         // empty: no pairing
