@@ -1,19 +1,22 @@
 #!/usr/bin/env bash
-# Conversion speed, old binary against new, on the same cars (docs/conversion.md, "Speed, third round"):
-# ROUNDS alternating `shapekit deform` runs of OLD and NEW (wall time per run, CPU sum of the per-car
-# cpu_seconds; the machine drifts, so compare the medians), then `shapekit eval` (100 views at 256², 20 000
-# samples, flipped faces against the template) on the last run of each.
+# Two conversion set-ups on the same cars (docs/conversion.md, "Speed, third round"): ROUNDS alternating
+# `shapekit deform` runs of OLD and NEW (wall time per run, CPU sum of the per-car cpu_seconds; the machine
+# drifts, so compare the medians), then `shapekit eval` (100 views at 256², 20 000 samples, flipped faces
+# against the template) on the last run of each, into OUT_DIR/old and OUT_DIR/new.
 #
-#   scripts/speed_benchmark.sh OUT_DIR CAD_DIR ROUNDS OLD_SHAPEKIT NEW_SHAPEKIT [extra NEW deform flags]
+#   [OLD_FLAGS="..."] scripts/speed_benchmark.sh OUT_DIR CAD_DIR ROUNDS OLD_SHAPEKIT NEW_SHAPEKIT [NEW flags]
 #   e.g. scripts/speed_benchmark.sh out/speed8 DIR_WITH_THE_8 2 /work/main/build/bin/shapekit build/bin/shapekit
+# OLD_FLAGS: extra deform flags of the OLD runs, split at spaces (scripts/symmetry_benchmark.sh passes
+# --no-symmetry with the same binary on both sides).
 set -euo pipefail
 out=$1 cad=$2 rounds=$3 old=$4 new=$5
 shift 5
+read -r -a old_flags <<< "${OLD_FLAGS:-}"
 mkdir -p "$out"
 "$new" template --out "$out/template.obj" > /dev/null
 for r in $(seq 1 "$rounds"); do
   for which in old new; do
-    cli=$old flags=()
+    cli=$old flags=("${old_flags[@]}")
     if [ "$which" = new ]; then cli=$new flags=("$@"); fi
     rm -rf "$out/$which"
     start=$(date +%s.%N)

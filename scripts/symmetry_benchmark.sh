@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Symmetric against non-symmetric conversion on the same cars (docs/conversion.md, "Symmetric conversion"):
-# ROUNDS alternating `shapekit deform` runs of each (wall time per run; the machine drifts, so compare the
-# medians), then `shapekit eval` (100 views, 20 000 samples, flipped faces against the template) on the last
-# run of each, and the mean nearest-mirror-vertex distance per car (each vertex mirrored about the CAD's
-# normalization plane, the distance to the nearest vertex: 0 for an exactly symmetric mesh).
+# scripts/speed_benchmark.sh with `--no-symmetry` as OLD (OUT_DIR/old) and the default as NEW (OUT_DIR/new),
+# the same binary and extra flags on both, then the mean nearest-mirror-vertex distance per car (each vertex
+# mirrored about the CAD's normalization plane, the distance to the nearest vertex: 0 for an exactly
+# symmetric mesh).
 #
 #   scripts/symmetry_benchmark.sh OUT_DIR CAD_DIR [ROUNDS] [extra shapekit deform flags]
 #   e.g. CAD_DIR = a folder with the 8 test cars' .json (links into ../shared/data/apollocar3d/car_models_json)
@@ -12,22 +12,9 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 cli="${BUILD:-$root/build}/bin/shapekit"
 out=$1 cad=$2 rounds=${3:-2}
 shift $(( $# > 3 ? 3 : $# ))
-mkdir -p "$out"
-"$cli" template --out "$out/template.obj" > /dev/null
-for r in $(seq 1 "$rounds"); do
-  for mode in off on; do
-    flags=(); [ "$mode" = off ] && flags=(--no-symmetry)
-    rm -rf "$out/$mode"
-    start=$(date +%s.%N)
-    "$cli" deform --cad "$cad" --out "$out/$mode" --threads 2 "${flags[@]}" "$@" > "$out/$mode.log" 2>&1
-    end=$(date +%s.%N)
-    echo "round $r symmetry $mode: wall $(echo "$end - $start" | bc) s" | tee -a "$out/walls.txt"
-  done
-done
-for mode in off on; do
-  echo "== symmetry $mode"
-  "$cli" eval --cad "$cad" --meshes "$out/$mode" --template "$out/template.obj" --json "$out/eval-$mode.json" \
-    --threads 2 | tail -n 12
+OLD_FLAGS="--no-symmetry $*" "$root/scripts/speed_benchmark.sh" "$out" "$cad" "$rounds" "$cli" "$cli" "$@"
+for mode in old new; do
+  echo "== symmetry $([ "$mode" = old ] && echo off || echo on)"
   /usr/bin/python3 - "$out/$mode" <<'PY'
 import json, pathlib, statistics, sys
 d = pathlib.Path(sys.argv[1])
