@@ -14,6 +14,7 @@
 #include "libshape/deform/deform_options_json.h"
 #include "libshape/io/read_mesh.h"
 #include "libshape/io/write_mesh.h"
+#include "libshape/mesh/canonical_frame.h"
 #include "libshape/mesh/sagittal_plane.h"
 #include "libshape/synth/procedural_car.h"
 #include "libshape/template/load_template.h"
@@ -98,6 +99,24 @@ TEST(SagittalPlane, AOneSidedPartMovesTheBoxCentreButNotThePlane) {
   const shape::SagittalPlane b = shape::sagittal_plane_at(car.V, car.F, p.box_center, {}, "car+box.obj");
   EXPECT_DOUBLE_EQ(b.offset, p.box_center);
   EXPECT_DOUBLE_EQ(b.asymmetry, p.box_asymmetry);
+}
+
+// --center puts the sagittal plane, not the box's centre, at x = 0 (height and length on the box).
+TEST(SagittalPlane, CenterCentresTheWidthOnThePlane) {
+  shape::ProceduralCar car = moved_car();
+  add_side_box(car, 0.2);
+  shape::FrameOptions o;
+  o.center = true;
+  const shape::CanonicalFrame f = shape::canonical_frame(car.V, car.F, o, "car+box.obj");
+  ASSERT_TRUE(f.identity_rotation());
+  Eigen::MatrixXd C;
+  shape::apply_frame(f, car.V, C);
+  EXPECT_NEAR(f.translation.x(), -kDx, 2e-3);
+  const Eigen::RowVector3d lo = C.colwise().minCoeff(), hi = C.colwise().maxCoeff();
+  EXPECT_NEAR(0.5 * (lo.x() + hi.x()), 0.1, 2e-3);  // the box's centre is the part's doing
+  EXPECT_NEAR(lo.y() + hi.y(), 0, 1e-9);
+  EXPECT_NEAR(lo.z() + hi.z(), 0, 1e-9);
+  EXPECT_NEAR(shape::sagittal_plane(C, car.F, {}, "centred").offset, 0, 1e-3);
 }
 
 // (c) `shapekit deform` of (b), short schedule: the mesh is exactly mirror-symmetric about the plane found
