@@ -186,9 +186,12 @@ TEST(SagittalPlane, ErrorsNameTheFile) {
   F(0, 0) = static_cast<int>(car.V.rows());
   expect_error([&] { shape::sagittal_plane(car.V, F, {}, "thing.stl"); }, "out of range");
   expect_error([&] { shape::sagittal_plane(car.V, Eigen::MatrixXi(0, 3), {}, "thing.stl"); }, "positive area");
+  // A model flat in x is no error: it is its own mirror image about its plane.
   Eigen::MatrixXd flat = car.V;
-  flat.col(0).setZero();  // no width
-  expect_error([&] { shape::sagittal_plane(flat, car.F, {}, "thing.stl"); }, "no width");
+  flat.col(0).setConstant(0.25);
+  const shape::SagittalPlane f = shape::sagittal_plane(flat, car.F, {}, "thing.stl");
+  EXPECT_EQ(f.offset, 0.25);
+  EXPECT_NEAR(f.distance, 0, 1e-12);
   for (int k = 0; k < 6; ++k) {
     shape::SagittalPlaneOptions o;
     if (k == 0) o.samples = 0;

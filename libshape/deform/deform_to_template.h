@@ -21,8 +21,7 @@
 // outside a parallel region; gradients are summed in view order, so the thread count does not matter).
 // Throws shape::Error when the CAD has no finite non-degenerate face, a coordinate is not finite, the
 // template is not closed genus 0, an option is out of range, the loss becomes NaN, or symmetry is on and
-// the template has no mirror map (e.g. SoftRas's sphere; the message says to turn symmetry off) or the CAD
-// has no width (sagittal_plane's errors).
+// the template has no mirror map (e.g. SoftRas's sphere; the message says to turn symmetry off).
 #include <optional>
 #include <string>
 #include <vector>

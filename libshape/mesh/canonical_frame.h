@@ -106,7 +106,7 @@ CanonicalFrame canonical_frame_from_json(const nlohmann::json& j, const std::str
 
 // Computes the transform of one CAD model (V n×3, F m×3 in its own frame and unit) from the options.
 // Throws shape::Error naming `what` on bad options (check_frame_options), an empty mesh or one of zero
-// extent along the length axis, and with `center` as sagittal_plane does (e.g. no width).
+// extent along the length axis, and with `center` when no face has positive area (sagittal_plane).
 CanonicalFrame canonical_frame(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
                                const FrameOptions& options, const std::string& what);
 

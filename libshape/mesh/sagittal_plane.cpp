@@ -53,7 +53,6 @@ class MirrorDistances {
       for (const auto& p : {a, b, c}) lo_ = lo_.cwiseMin(p), hi_ = hi_.cwiseMax(p);
     }
     if (g == 0) throw Error(name + ": the mesh has no face of positive area");
-    if (!(hi_.x() > lo_.x())) throw Error(name + ": the model has no width (zero extent in x)");
     G.conservativeResize(g, 3);
     tree_ = std::make_unique<ClosestPointTree>(V, G, std::vector<bool>{}, name.c_str());
     P_ = sample_surface(V, G, o.samples, o.seed).points;
@@ -125,7 +124,7 @@ SagittalPlane sagittal_plane(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
   check(V, F, o, what);
   MirrorDistances m(V, F, o, what);
   const double box = 0.5 * (m.lo().x() + m.hi().x()), width = m.hi().x() - m.lo().x();
-  const double half = o.search * width;
+  const double half = o.search * width;  // 0 for a model flat in x: it is its own mirror image
   double best_c = box;
   bool at_limit = false;
   if (half > 0) {

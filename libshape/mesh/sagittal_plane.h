@@ -63,9 +63,9 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(SagittalPlane, offset, box_center, size, dist
 // parallel with OpenMP when called outside a parallel region; each distance is computed alone and the
 // statistic sorts them, so the thread count does not change the result). `what` (the file) is named in
 // every error.
+// A model flat in x (zero width) is its own mirror image about its plane: offset = box_center.
 // Throws shape::Error naming `what` when V is not n×3 or F not m×3, a coordinate is not finite, an index
-// is out of range, no face has positive area, the model has no width (zero x extent), or an option is out
-// of range (samples < 1, keep outside (0, 1], search outside [0, 1], scan_steps < 3, tolerance or
+// is out of range, no face has positive area, or an option is out of range (samples < 1, keep outside (0, 1], search outside [0, 1], scan_steps < 3, tolerance or
 // far_threshold not > 0 and finite).
 SagittalPlane sagittal_plane(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
                              const SagittalPlaneOptions& options, const std::string& what);
