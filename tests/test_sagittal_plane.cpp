@@ -192,7 +192,7 @@ TEST(SagittalPlane, ErrorsNameTheFile) {
   const shape::SagittalPlane f = shape::sagittal_plane(flat, car.F, {}, "thing.stl");
   EXPECT_EQ(f.offset, 0.25);
   EXPECT_NEAR(f.distance, 0, 1e-12);
-  for (int k = 0; k < 6; ++k) {
+  for (int k = 0; k < 7; ++k) {
     shape::SagittalPlaneOptions o;
     if (k == 0) o.samples = 0;
     if (k == 1) o.keep = 0;
@@ -200,6 +200,7 @@ TEST(SagittalPlane, ErrorsNameTheFile) {
     if (k == 3) o.scan_steps = 2;
     if (k == 4) o.tolerance = 0;
     if (k == 5) o.far_threshold = NAN;
+    if (k == 6) o.scan_samples = 0;
     expect_error([&] { shape::sagittal_plane(car.V, car.F, o, "thing.stl"); }, "bad options");
   }
   expect_error([&] { shape::sagittal_plane_at(car.V, car.F, INFINITY, {}, "thing.stl"); }, "not finite");

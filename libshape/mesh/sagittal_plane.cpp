@@ -25,11 +25,11 @@ void check(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const SagittalPla
   if (F.size() > 0 && (F.minCoeff() < 0 || F.maxCoeff() >= V.rows()))
     throw Error(name + "a face index is out of range");
   if (o.samples < 1 || !(o.keep > 0 && o.keep <= 1) || !(o.search >= 0 && o.search <= 1) ||
-      o.scan_steps < 3 || !(o.tolerance > 0) || !std::isfinite(o.tolerance) || !(o.far_threshold > 0) ||
+      o.scan_steps < 3 || o.scan_samples < 1 || !(o.tolerance > 0) || !std::isfinite(o.tolerance) || !(o.far_threshold > 0) ||
       !std::isfinite(o.far_threshold))
     throw Error(name +
-                "bad options (samples ≥ 1, keep in (0, 1], search in [0, 1], scan_steps ≥ 3, tolerance "
-                "and far_threshold > 0)");
+                "bad options (samples ≥ 1, keep in (0, 1], search in [0, 1], scan_steps ≥ 3, "
+                "scan_samples ≥ 1, tolerance and far_threshold > 0)");
 }
 
 // The mirror distances of one model's samples, with the nearest point of each sample's last query kept as
@@ -61,11 +61,13 @@ class MirrorDistances {
   }
   Eigen::Vector3d lo() const { return lo_; }
   Eigen::Vector3d hi() const { return hi_; }
-  // The distances for the plane x = c, in sample order.
-  const std::vector<double>& distances(double c) {
+  // The distances for the plane x = c of the first `count` samples (all when negative), in sample order.
+  const std::vector<double>& distances(double c, Eigen::Index count = -1) {
+    const Eigen::Index n = count < 0 ? P_.rows() : std::min(count, P_.rows());
+    d_.resize(static_cast<size_t>(n));
     const bool nested = omp_in_parallel() != 0;
 #pragma omp parallel for schedule(static) if (!nested)
-    for (Eigen::Index i = 0; i < P_.rows(); ++i) {
+    for (Eigen::Index i = 0; i < n; ++i) {
       const Eigen::Vector3d q(2 * c - P_(i, 0), P_(i, 1), P_(i, 2));
       const Eigen::Vector3d h = hint_.row(i);
       const Eigen::Vector3d p = tree_->closest_point(q, h);
@@ -75,7 +77,7 @@ class MirrorDistances {
     return d_;
   }
   // The robust mean: the mean of the smallest keep share of the distances.
-  double score(double c) { return robust_mean(distances(c)); }
+  double score(double c, Eigen::Index count = -1) { return robust_mean(distances(c, count)); }
   double robust_mean(std::vector<double> d) const {
     const size_t k = std::max<size_t>(1, static_cast<size_t>(std::ceil(keep_ * static_cast<double>(d.size()))));
     std::sort(d.begin(), d.end());
@@ -133,7 +135,7 @@ SagittalPlane sagittal_plane(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
     int best = 0;
     double best_score = INFINITY;
     for (int i = 0; i < n; ++i) {
-      const double s = m.score(at(i));
+      const double s = m.score(at(i), o.scan_samples);
       if (s < best_score) best_score = s, best = i;
     }
     at_limit = best == 0 || best == n - 1;
@@ -141,8 +143,9 @@ SagittalPlane sagittal_plane(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
     const double phi = 0.5 * (std::sqrt(5.0) - 1);
     double a = at(std::max(best - 1, 0)), b = at(std::min(best + 1, n - 1));
     double x1 = b - phi * (b - a), x2 = a + phi * (b - a);
-    double f1 = m.score(x1), f2 = m.score(x2);
     best_c = at(best);
+    best_score = m.score(best_c);  // on all samples, as the refined points are
+    double f1 = m.score(x1), f2 = m.score(x2);
     while (b - a > o.tolerance * width) {
       if (f1 < f2) {
         b = x2, x2 = x1, f2 = f1;

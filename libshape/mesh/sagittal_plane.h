@@ -10,8 +10,9 @@
 // mesh/closest_point_tree.h). The plane's score is a robust mean: the mean of the smallest `keep` share of
 // those distances, so the samples of a one-sided part, whose mirror images land in the air, are left out
 // rather than dragging the plane towards them. c is scanned on `scan_steps` points over the box centre ±
-// `search` × the width, then refined by golden-section search in the bracket around the best point to
-// `tolerance` × the width.
+// `search` × the width, scored on the first `scan_samples` samples only (a random subset: the samples are
+// independent draws; the scan only has to find the bracket, and it is most of the queries), then refined by
+// golden-section search in the bracket around the best point to `tolerance` × the width on all samples.
 //
 // Only a translation along x: the canonical frame has already fixed the axes (up detected from the ground
 // contact or stated, the length axis from the box or stated), so the plane's normal is the frame's x axis
@@ -39,6 +40,7 @@ struct SagittalPlaneOptions {
   double keep = 0.9;             // share of the smallest distances the robust mean is taken over, (0, 1]
   double search = 0.15;          // half range of the scan, × the width, [0, 1]; 0: the box centre itself
   int scan_steps = 41;           // points of the coarse scan (odd: the box centre is one), ≥ 3
+  int scan_samples = 400;        // samples the scan scores on (at most `samples`), ≥ 1
   double tolerance = 1e-4;       // refinement stops when the bracket is below this × the width, > 0
   double far_threshold = 0.01;   // × size: a mirrored sample farther than this counts as unpaired, > 0
 };
@@ -65,8 +67,8 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(SagittalPlane, offset, box_center, size, dist
 // every error.
 // A model flat in x (zero width) is its own mirror image about its plane: offset = box_center.
 // Throws shape::Error naming `what` when V is not n×3 or F not m×3, a coordinate is not finite, an index
-// is out of range, no face has positive area, or an option is out of range (samples < 1, keep outside (0, 1], search outside [0, 1], scan_steps < 3, tolerance or
-// far_threshold not > 0 and finite).
+// is out of range, no face has positive area, or an option is out of range (samples < 1, keep outside (0, 1], search outside [0, 1], scan_steps < 3, scan_samples < 1,
+// tolerance or far_threshold not > 0 and finite).
 SagittalPlane sagittal_plane(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
                              const SagittalPlaneOptions& options, const std::string& what);
 
