@@ -46,6 +46,13 @@ void random_mesh(std::mt19937& rng, int faces, Eigen::MatrixXd& V, Eigen::Matrix
   for (int f = 0; f < faces; ++f) F.row(f) << 3 * f, 3 * f + 1, 3 * f + 2;
 }
 
+// The central-difference step for a path. The SIMD path's per-pair terms carry float rounding (≈ 1e-7 of
+// x, docs/conversion.md "Speed, fourth round"), which a difference quotient amplifies by 1/h: at the scalar
+// path's step (1e-6) that noise alone is ~1e-2 of the gradient. At 3e-4 the noise has shrunk 300-fold and
+// the truncation error (h/ℓ)², ℓ ≈ 0.03 the σ's length scale in world units at these sizes, is still ~1e-4
+// (measured worst over both tests: 3.5e-3 at 1e-5, 3.3e-4 at 1e-4, 1.5e-4 at 3e-4, 3.1e-3 at 1e-3).
+double fd_step(SoftRasterPath path) { return path == SoftRasterPath::Scalar ? 1e-6 : 3e-4; }
+
 // Compares the analytic gradient of `loss` (a function of the silhouette, returning L and dL/dA) with
 // central differences over every vertex coordinate.
 template <class Loss>
@@ -58,7 +65,8 @@ void check_gradient(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const sh
   shape::accumulate_soft_rasterize_backward(V, cam, fwd, dA, g);
 
   const Eigen::MatrixXd fd = shape::test::central_differences(
-      V, [&](const Eigen::MatrixXd& X) { return loss(shape::soft_rasterize(X, F, cam, s).alpha, nullptr); });
+      V, [&](const Eigen::MatrixXd& X) { return loss(shape::soft_rasterize(X, F, cam, s).alpha, nullptr); },
+      fd_step(s.path));
   ASSERT_GT(fd.norm(), 1e-8) << "the loss does not depend on the vertices: a meaningless check";
   EXPECT_LT((g - fd).norm() / fd.norm(), 1e-3) << "analytic\n" << g << "\nfinite differences\n" << fd;
   EXPECT_LT((g - fd).cwiseAbs().maxCoeff() / fd.cwiseAbs().maxCoeff(), 1e-3);
@@ -145,13 +153,18 @@ TEST(SoftRasterize, SimdPathMatchesScalarReference) {
         worst_log = std::max(worst_log, std::abs(fast.log_transmittance[i] - ref.log_transmittance[i]) /
                                             std::max(1.0, std::abs(ref.log_transmittance[i])));
       }
-      EXPECT_LT(worst_alpha, 1e-9);
-      EXPECT_LT(worst_log, 1e-9);
+      // The SIMD path's per-pair work is in float: x to ≈ 1e-7·κ·(E·px/r + 2) (the bound in
+      // docs/conversion.md, "Speed, fourth round"), which at these boxes (E ≤ 16 pixels) and stages is
+      // below 1e-5 in A; measured worst over every target here 1.4e-6 in A, 6.3e-6 in log(1 − A) and
+      // 1.7e-6 in the gradient.
+      const bool exact = path == SoftRasterPath::Scalar;  // the reference against itself
+      EXPECT_LE(worst_alpha, exact ? 0.0 : 1e-5);
+      EXPECT_LE(worst_log, exact ? 0.0 : 5e-5);
       // A pair right at the cut-off may fall either way by rounding; it carries D ≈ cull_eps.
       EXPECT_NEAR(static_cast<double>(fast.pairs.count), static_cast<double>(ref.pairs.count), 2.0);
       Eigen::MatrixXd g = Eigen::MatrixXd::Zero(V.rows(), 3);
       shape::accumulate_soft_rasterize_backward(V, cam, fast, dA, g);
-      EXPECT_LT((g - g_ref).norm() / g_ref.norm(), 1e-6);
+      EXPECT_LE((g - g_ref).norm() / g_ref.norm(), exact ? 0.0 : 2e-5);
     });
   }
 }

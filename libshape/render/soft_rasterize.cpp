@@ -11,7 +11,6 @@ namespace shape {
 namespace {
 
 constexpr double kNearDepth = 1e-9;
-constexpr int kSmallBox = 8;  // pixels; see soft_rasterize
 
 // Normalized image coordinates of every vertex and, for the backward pass, their Jacobian w.r.t. the
 // world position (2×3, rows u and v).
@@ -21,15 +20,16 @@ struct Projection {
   std::vector<char> in_front;
 };
 
-Projection project(const Eigen::MatrixXd& V, const Camera& cam, bool with_jacobian) {
-  Projection p;
+// Into `p`, reusing its buffers (every view of every step projects).
+void project(const Eigen::MatrixXd& V, const Camera& cam, bool with_jacobian, Projection& p) {
   const Eigen::Index n = V.rows();
   p.uv.resize(n, 2);
   p.in_front.assign(static_cast<size_t>(n), 0);
   if (with_jacobian) p.jacobian.resize(static_cast<size_t>(n));
   const double t = cam.tan_half_fov;
   for (Eigen::Index i = 0; i < n; ++i) {
-    const Eigen::Vector3d c = cam.R * (V.row(i).transpose() - cam.eye);
+    const Eigen::Vector3d x(V(i, 0), V(i, 1), V(i, 2));
+    const Eigen::Vector3d c = cam.R * (x - cam.eye);
     if (!(c.z() > kNearDepth)) continue;
     p.in_front[static_cast<size_t>(i)] = 1;
     const double iz = 1.0 / (c.z() * t);
@@ -42,7 +42,6 @@ Projection project(const Eigen::MatrixXd& V, const Camera& cam, bool with_jacobi
       p.jacobian[static_cast<size_t>(i)] = dc * cam.R;
     }
   }
-  return p;
 }
 
 // Fills `f` for the face (a, b, c) (soft_rasterize_simd.h); false when a vertex is behind the eye or the
@@ -76,13 +75,15 @@ bool setup_face(const Projection& P, int a, int b, int c, double r, int W, int H
   return f.x0 <= f.x1 && f.y0 <= f.y1;
 }
 
-// The reference forward pass, one pixel at a time (soft_rasterize_simd.h's soft_forward_simd's contract).
-void soft_forward_scalar(const std::vector<detail::RasterFace>& faces, const detail::RasterConstants& c,
+// The reference forward pass, one pixel at a time: soft_forward_simd's contract (soft_rasterize_simd.h) but
+// for log_t += −max(x, 0) and prods *= 1 + e^−|x| (in double, the per-pixel logs taken by the caller).
+void soft_forward_scalar(const detail::RasterFace* faces, size_t count, const detail::RasterConstants& c,
                          double* log_t, double* prods, SoftPairs& pairs) {
   const int W = c.width, H = c.height;
   const double r = c.r;
   size_t n = pairs.count;
-  for (const detail::RasterFace& pf : faces) {
+  for (size_t j = 0; j < count; ++j) {
+    const detail::RasterFace& pf = faces[j];
     detail::reserve_pairs(
         pairs, n + static_cast<size_t>(pf.x1 - pf.x0 + 1) * static_cast<size_t>(pf.y1 - pf.y0 + 1));
     for (int y = pf.y0; y <= pf.y1; ++y) {
@@ -157,46 +158,40 @@ SoftSilhouette soft_rasterize(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F
 void soft_rasterize(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Camera& camera,
                     const SoftRasterSettings& s, SoftSilhouette& out) {
   check_inputs(V, F, s);
-  const Projection P = project(V, camera, false);
+  // Per thread, reused: the optimization renders thousands of views, several at once.
+  thread_local Projection P;
+  thread_local std::vector<detail::RasterFace> faces;
+  project(V, camera, false, P);
   out.width = s.width;
   out.height = s.height;
+  out.path = s.path;
   const int W = s.width, H = s.height;
   const size_t npix = static_cast<size_t>(W) * H;
   detail::RasterConstants c;
   c.width = W, c.height = H;
   c.cull_d2 = s.sigma * std::log((1.0 - s.cull_eps) / s.cull_eps);
   c.r = std::sqrt(c.cull_d2), c.inv_sigma = 1.0 / s.sigma, c.log_eps = std::log(s.cull_eps);
-  std::vector<detail::RasterFace> faces;
-  faces.reserve(static_cast<size_t>(F.rows()));
-  for (Eigen::Index f = 0; f < F.rows(); ++f) {
-    detail::RasterFace pf;
-    if (setup_face(P, F(f, 0), F(f, 1), F(f, 2), c.r, W, H, pf)) faces.push_back(pf);
-  }
+  faces.resize(static_cast<size_t>(F.rows()));
+  size_t count = 0;
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    count += setup_face(P, F(f, 0), F(f, 1), F(f, 2), c.r, W, H, faces[count]);
 
-  // log(1 − D) = −max(x, 0) − log(1 + e^−|x|): the first terms are summed, the second multiplied per pixel
-  // (factors in (1, 2]) and logged once, folding the product into the sum before it could overflow.
   out.log_transmittance.assign(npix, 0.0);
-  std::vector<double>& prods = out.alpha;  // the running product Π(1 + e^−|x|) until the end
-  prods.assign(npix, 1.0);
   out.pairs.count = 0;
   if (s.path == SoftRasterPath::Scalar) {
-    soft_forward_scalar(faces, c, out.log_transmittance.data(), prods.data(), out.pairs);
+    // log(1 − D) = −max(x, 0) − log(1 + e^−|x|): the first terms are summed, the second multiplied per
+    // pixel (factors in (1, 2]) and logged once, folding the product into the sum before it could overflow.
+    std::vector<double>& prods = out.alpha;  // the running product Π(1 + e^−|x|) until the end
+    prods.assign(npix, 1.0);
+    soft_forward_scalar(faces.data(), count, c, out.log_transmittance.data(), prods.data(), out.pairs);
     for (size_t i = 0; i < npix; ++i) {
       if (prods[i] != 1.0) out.log_transmittance[i] -= std::log(prods[i]);
       out.alpha[i] = out.log_transmittance[i] == 0 ? 0.0 : -std::expm1(out.log_transmittance[i]);
     }
   } else {
-    // Faces whose box holds at most 8 pixels (most of them at the coarse stages) would leave a vector's
-    // lanes idle and pay its per-row set-up: those go one pixel at a time (measured faster at 32², the same
-    // at 256²: docs/conversion.md).
-    const auto large_end = std::partition(faces.begin(), faces.end(), [](const detail::RasterFace& f) {
-      return (f.x1 - f.x0 + 1) * (f.y1 - f.y0 + 1) > kSmallBox;
-    });
-    const std::vector<detail::RasterFace> small(large_end, faces.end());
-    faces.erase(large_end, faces.end());
-    soft_forward_scalar(small, c, out.log_transmittance.data(), prods.data(), out.pairs);
-    detail::soft_forward_simd(faces, c, out.log_transmittance.data(), prods.data(), out.pairs);
-    detail::soft_finalize_simd(npix, out.log_transmittance.data(), prods.data(), out.alpha.data());
+    out.alpha.resize(npix);
+    detail::soft_forward_simd(faces.data(), count, c, out.log_transmittance.data(), out.pairs);
+    detail::soft_finalize_simd(npix, out.log_transmittance.data(), out.alpha.data());
   }
 }
 
@@ -207,32 +202,40 @@ void accumulate_soft_rasterize_backward(const Eigen::MatrixXd& V, const Camera& 
     throw Error("accumulate_soft_rasterize_backward: dL/dA must have one value per pixel");
   if (dL_dV.rows() != V.rows() || dL_dV.cols() != 3)
     throw Error("accumulate_soft_rasterize_backward: dL/dV must be n×3");
-  const Projection P = project(V, camera, true);
+  thread_local Projection P;
+  thread_local Eigen::MatrixXd g_uv;
+  project(V, camera, true, P);
   const SoftPairs& q = forward.pairs;
   const int W = forward.width, H = forward.height;
-  Eigen::MatrixXd g_uv = Eigen::MatrixXd::Zero(V.rows(), 2);
-  for (size_t j = 0; j < q.count; ++j) {
+  g_uv.setZero(V.rows(), 2);
+  for (size_t j = 0; j < q.count; ++j)
     if (q.a[j] >= V.rows() || q.b[j] >= V.rows())
       throw Error("accumulate_soft_rasterize_backward: V does not match the forward pass");
-    // dL/dd² = dL/dA · (1 − A) · D·δ/σ; 1 − A from A rather than as exp(log(1 − A)) saves an exp per
-    // pixel and differs by less than 1e-16.
-    const size_t p = static_cast<size_t>(q.pixel[j]);
-    const double g = dL_dalpha[p] * (1.0 - forward.alpha[p]);
-    if (g == 0) continue;
-    // The nearest point q = a + t (b − a) of the pixel centre p on the segment (for an inside pixel the
-    // foot on the nearest edge line, which lies on the segment); at the optimal t, clamped or not,
-    // ∂d²/∂a = −2 (1 − t)(p − q) and ∂d²/∂b = −2 t (p − q).
-    const int a = q.a[j], b = q.b[j];
-    const double u = (2.0 * (q.pixel[j] % W) + 1.0) / W - 1.0, v = 1.0 - (2.0 * (q.pixel[j] / W) + 1.0) / H;
-    const double ex = P.uv(b, 0) - P.uv(a, 0), ey = P.uv(b, 1) - P.uv(a, 1);
-    const double qx = u - P.uv(a, 0), qy = v - P.uv(a, 1), l2 = ex * ex + ey * ey;
-    const double t = l2 > 0 ? std::clamp((qx * ex + qy * ey) / l2, 0.0, 1.0) : 0.0;
-    const double rx = qx - t * ex, ry = qy - t * ey;
-    const double gx = -2.0 * g * q.w[j];
-    g_uv(a, 0) += gx * (1 - t) * rx;
-    g_uv(a, 1) += gx * (1 - t) * ry;
-    g_uv(b, 0) += gx * t * rx;
-    g_uv(b, 1) += gx * t * ry;
+  if (forward.path == SoftRasterPath::Simd) {
+    detail::soft_backward_simd(q, W, H, P.uv.data(), P.uv.data() + V.rows(), dL_dalpha.data(),
+                               forward.alpha.data(), g_uv.data(), g_uv.data() + V.rows());
+  } else {
+    for (size_t j = 0; j < q.count; ++j) {
+      // dL/dd² = dL/dA · (1 − A) · D·δ/σ; 1 − A from A rather than as exp(log(1 − A)) saves an exp per
+      // pixel and differs by less than 1e-16.
+      const size_t p = static_cast<size_t>(q.pixel[j]);
+      const double g = dL_dalpha[p] * (1.0 - forward.alpha[p]);
+      if (g == 0) continue;
+      // The nearest point q = a + t (b − a) of the pixel centre p on the segment (for an inside pixel the
+      // foot on the nearest edge line, which lies on the segment); at the optimal t, clamped or not,
+      // ∂d²/∂a = −2 (1 − t)(p − q) and ∂d²/∂b = −2 t (p − q).
+      const int a = q.a[j], b = q.b[j];
+      const double u = (2.0 * (q.pixel[j] % W) + 1.0) / W - 1.0, v = 1.0 - (2.0 * (q.pixel[j] / W) + 1.0) / H;
+      const double ex = P.uv(b, 0) - P.uv(a, 0), ey = P.uv(b, 1) - P.uv(a, 1);
+      const double qx = u - P.uv(a, 0), qy = v - P.uv(a, 1), l2 = ex * ex + ey * ey;
+      const double t = l2 > 0 ? std::clamp((qx * ex + qy * ey) / l2, 0.0, 1.0) : 0.0;
+      const double rx = qx - t * ex, ry = qy - t * ey;
+      const double gx = -2.0 * g * q.w[j];
+      g_uv(a, 0) += gx * (1 - t) * rx;
+      g_uv(a, 1) += gx * (1 - t) * ry;
+      g_uv(b, 0) += gx * t * rx;
+      g_uv(b, 1) += gx * t * ry;
+    }
   }
   for (Eigen::Index i = 0; i < V.rows(); ++i)
     if (P.in_front[static_cast<size_t>(i)]) dL_dV.row(i) += g_uv.row(i) * P.jacobian[static_cast<size_t>(i)];

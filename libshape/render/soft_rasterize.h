@@ -55,6 +55,7 @@ struct SoftSilhouette {
   std::vector<double> alpha;              // A_i, row-major, row 0 at the top (as rasterize_faces)
   std::vector<double> log_transmittance;  // log(1 − A_i)
   SoftPairs pairs;                        // for accumulate_soft_rasterize_backward
+  SoftRasterPath path = SoftRasterPath::Simd;  // the forward pass that made it; the backward takes the same
 };
 
 // Renders the soft silhouette of the triangles F of world-space points V (n×3) seen by `camera`. Faces

@@ -24,146 +24,387 @@ namespace shape::detail {
 namespace HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 
-void SoftForward(const std::vector<RasterFace>& faces, const RasterConstants& c, double* log_t, double* prod,
-                 SoftPairs& pairs) {
-  const hn::ScalableTag<double> d;
-  using V = decltype(hn::Zero(d));
-  const int N = static_cast<int>(hn::Lanes(d));
-  const int W = c.width;
-  const size_t npix = static_cast<size_t>(W) * static_cast<size_t>(c.height);
-  const V zero = hn::Zero(d), one = hn::Set(d, 1.0), neg_r = hn::Set(d, -c.r), pos_r = hn::Set(d, c.r);
-  const V cull_d2 = hn::Set(d, c.cull_d2), inv_sigma = hn::Set(d, c.inv_sigma),
-          log_eps = hn::Set(d, c.log_eps);
-  const V big = hn::Set(d, 1e300);
-  const V du = hn::Set(d, 2.0 / W), u_off = hn::Set(d, 1.0 / W - 1.0);
-  size_t n = pairs.count;
-  alignas(64) double tmp_t[HWY_LANES(double)], tmp_p[HWY_LANES(double)], tmp_k[HWY_LANES(double)],
-      tmp_w[HWY_LANES(double)];
+// The float kernels. Lengths are in units of the cut-off radius r, so a kept pair has d ≤ 1 whatever σ
+// (float neither under- nor overflows) and x = d²·κ with κ = r²/σ. Every lane is one pixel of one face;
+// its per-edge values (s_k, the signed distance to edge line k; t_k, the position of the foot along the
+// segment; q_k, the pixel minus p_k) are affine in the lane's pixel offset (dx, dy) from an origin whose
+// values were taken in double, so the float rounding scales with those offsets (at most 2N pixels), not
+// with the face or the image.
 
-  for (const RasterFace& f : faces) {
-    // Along a row every per-edge quantity is affine in u: s_k = sa_k u + sc_k, t_k = ta_k u + tc_k.
-    double sa[3], ta[3];
-    for (int k = 0; k < 3; ++k) sa[k] = -f.ey[k] * f.nscale[k], ta[k] = f.ex[k] * f.inv_len2[k];
-    const size_t row_len = static_cast<size_t>(f.x1 - f.x0 + 1);
-    for (int y = f.y0; y <= f.y1; ++y) {
-      if (n + row_len + static_cast<size_t>(N) > pairs.pixel.size())
-        reserve_pairs(pairs, n + row_len + static_cast<size_t>(N));
-      const double v = 1.0 - (2.0 * y + 1.0) / c.height;
-      V s_a[3], s_c[3], t_a[3], t_c[3], ex[3], ey[3], px[3], qy[3];
-      for (int k = 0; k < 3; ++k) {
-        const double dy = v - f.py[k];
-        s_a[k] = hn::Set(d, sa[k]);
-        s_c[k] = hn::Set(d, (f.ex[k] * dy + f.ey[k] * f.px[k]) * f.nscale[k]);
-        t_a[k] = hn::Set(d, ta[k]);
-        t_c[k] = hn::Set(d, (dy * f.ey[k] - f.px[k] * f.ex[k]) * f.inv_len2[k]);
-        ex[k] = hn::Set(d, f.ex[k]);
-        ey[k] = hn::Set(d, f.ey[k]);
-        px[k] = hn::Set(d, f.px[k]);
-        qy[k] = hn::Set(d, dy);
-      }
-      const size_t row = static_cast<size_t>(y) * static_cast<size_t>(W);
-      for (int x = f.x0; x <= f.x1; x += N) {
-        const auto valid = hn::FirstN(d, static_cast<size_t>(f.x1 - x + 1));
-        const V u = hn::MulAdd(hn::Iota(d, static_cast<double>(x)), du, u_off);
-        const V s0 = hn::MulAdd(s_a[0], u, s_c[0]), s1 = hn::MulAdd(s_a[1], u, s_c[1]),
-                s2 = hn::MulAdd(s_a[2], u, s_c[2]);
-        // The face lies in the half-plane s_k ≥ 0: a pixel with s_k < −r is farther than r.
-        const auto far = hn::Or(hn::Or(hn::Lt(s0, neg_r), hn::Lt(s1, neg_r)), hn::Lt(s2, neg_r));
-        const auto near = hn::AndNot(far, valid);
-        if (hn::AllFalse(d, near)) continue;
-        auto inside = hn::And(near, hn::And(hn::Ge(s0, zero), hn::And(hn::Ge(s1, zero), hn::Ge(s2, zero))));
-        auto deep = hn::And(near, hn::And(hn::Gt(s0, pos_r), hn::And(hn::Gt(s1, pos_r), hn::Gt(s2, pos_r))));
-        if (f.degenerate) inside = deep = hn::FirstN(d, 0);
-        // Pixels near the image's last pixel load through a copy, so no vector reads past the buffers.
-        const size_t at = row + static_cast<size_t>(x);
-        const bool whole = at + static_cast<size_t>(N) <= npix;
-        double* lt_p = log_t + at;
-        if (!whole) std::copy(lt_p, log_t + npix, tmp_t);
-        V lt = hn::LoadU(d, whole ? lt_p : tmp_t);
-        lt = hn::Add(lt, hn::IfThenElseZero(deep, log_eps));
-        const auto rest = hn::AndNot(deep, near);
-        if (hn::AllFalse(d, rest)) {  // only deep pixels: D clamped to 1 − ε, no pair
-          hn::BlendedStore(lt, deep, d, lt_p);
-          continue;
-        }
-        // Squared distance to each edge segment; the nearest of the three is the nearest boundary point,
-        // inside or outside. (The backward pass recomputes that point.)
-        V best = hn::Set(d, HUGE_VAL), bk = zero;
-        for (int k = 0; k < 3; ++k) {
-          const V t = hn::Min(hn::Max(hn::MulAdd(t_a[k], u, t_c[k]), zero), one);
-          const V rx = hn::NegMulAdd(t, ex[k], hn::Sub(u, px[k]));
-          const V ry = hn::NegMulAdd(t, ey[k], qy[k]);
-          const V d2 = hn::MulAdd(rx, rx, hn::Mul(ry, ry));
-          const auto closer = hn::Lt(d2, best);
-          best = hn::IfThenElse(closer, d2, best);
-          if (k > 0) bk = hn::IfThenElse(closer, hn::Set(d, static_cast<double>(k)), bk);
-        }
-        const auto keep = hn::And(rest, hn::Or(inside, hn::Le(best, cull_d2)));
-        if (hn::AllFalse(d, keep)) {
-          hn::BlendedStore(lt, deep, d, lt_p);
-          continue;
-        }
-        const V xa = hn::Mul(best, inv_sigma);  // |x|
-        const V e = hn::Exp(d, hn::Neg(xa));
-        const V one_e = hn::Add(one, e);
-        const auto in_keep = hn::And(inside, keep);
-        lt = hn::Sub(lt, hn::IfThenElseZero(in_keep, xa));
-        double* pr_p = prod + at;
-        if (!whole) std::copy(pr_p, prod + npix, tmp_p);
-        V pr = hn::Mul(hn::LoadU(d, whole ? pr_p : tmp_p), hn::IfThenElse(keep, one_e, one));
-        const auto overflow = hn::And(keep, hn::Gt(pr, big));
-        if (!hn::AllFalse(d, overflow)) {
-          lt = hn::Sub(lt, hn::IfThenElseZero(overflow, hn::Log(d, pr)));
-          pr = hn::IfThenElse(overflow, one, pr);
-        }
-        const auto touched = hn::Or(deep, keep);
-        hn::BlendedStore(lt, touched, d, lt_p);
-        hn::BlendedStore(pr, keep, d, pr_p);
-        // D = sigmoid(±|x|): 1/(1 + e) inside, e/(1 + e) outside; w = D·δ/σ.
-        const V D = hn::Div(hn::IfThenElse(inside, one, e), one_e);
-        const V w = hn::Mul(D, hn::IfThenElse(inside, inv_sigma, hn::Neg(inv_sigma)));
-        uint8_t bits[8] = {0};
-        hn::StoreMaskBits(d, keep, bits);
-        uint64_t lanes = 0;
-        std::memcpy(&lanes, bits, sizeof lanes);
-        hn::StoreU(bk, d, tmp_k);
-        hn::StoreU(w, d, tmp_w);
-        for (; lanes != 0; lanes &= lanes - 1) {
-          const int lane = __builtin_ctzll(lanes);
-          const int k = static_cast<int>(tmp_k[lane]);
-          pairs.pixel[n] = static_cast<int>(at) + lane;
-          pairs.a[n] = f.idx[k];
-          pairs.b[n] = f.idx[k == 2 ? 0 : k + 1];
-          pairs.w[n] = tmp_w[lane];
-          ++n;
-        }
+// The vector constants and the outputs every evaluation shares.
+template <class D>
+struct Context {
+  using V = hn::Vec<D>;
+  D d;
+  V zero, one, neg_one, cull, kappa, x_max;
+  double inv_sigma, log_eps;
+  int width;
+  double* log_t;
+  SoftPairs* pairs;
+  size_t n;
+};
+
+// Per kept lane: log(1 − D) (delta), D·δ (signed) and the nearest edge, for the lane loop.
+struct LaneResults {
+  alignas(64) float delta[HWY_LANES(float)], D[HWY_LANES(float)], edge[HWY_LANES(float)];
+  uint64_t touched, kept;  // bit masks: lanes whose pixel sum changes; lanes that are a pair
+};
+
+template <class D, class M>
+HWY_INLINE uint64_t MaskBits(D d, M m) {
+  uint8_t bits[8] = {0};
+  hn::StoreMaskBits(d, m, bits);
+  uint64_t b = 0;
+  std::memcpy(&b, bits, sizeof b);
+  return b;
+}
+
+// Evaluates one vector of (pixel, face) lanes. `src` gives, per edge k, s_k, the unclamped t_k, q_k and e_k
+// (all in units of r but t); `valid` the lanes that hold a pixel. False when no lane's pixel changes.
+template <class D, class Src>
+HWY_INLINE bool Evaluate(const Context<D>& cx, const Src& src, hn::Mask<D> valid, LaneResults& out) {
+  using V = hn::Vec<D>;
+  const D d = cx.d;
+  const V s0 = src.s(0), s1 = src.s(1), s2 = src.s(2);
+  // The face lies in the half-plane s_k ≥ 0: a pixel with s_k < −r is farther than r. (A degenerate face
+  // has s_k = −r/2: never far, inside or deep.)
+  const auto far = hn::Or(hn::Or(hn::Lt(s0, cx.neg_one), hn::Lt(s1, cx.neg_one)), hn::Lt(s2, cx.neg_one));
+  const auto near = hn::AndNot(far, valid);
+  if (hn::AllFalse(d, near)) return false;
+  const auto inside = hn::And(near, hn::And(hn::Ge(s0, cx.zero), hn::And(hn::Ge(s1, cx.zero), hn::Ge(s2, cx.zero))));
+  const auto deep = hn::And(near, hn::And(hn::Gt(s0, cx.one), hn::And(hn::Gt(s1, cx.one), hn::Gt(s2, cx.one))));
+  const auto rest = hn::AndNot(deep, near);
+  V delta = cx.zero, Dsig = cx.zero, bk = cx.zero;
+  auto keep = hn::FirstN(d, 0);
+  if (!hn::AllFalse(d, rest)) {
+    // Squared distance to each edge segment; the nearest of the three is the nearest boundary point, inside
+    // or outside. (The backward pass recomputes that point in double.)
+    V best = hn::Set(d, HUGE_VALF);
+    for (int k = 0; k < 3; ++k) {
+      const V t = hn::Min(hn::Max(src.t(k), cx.zero), cx.one);
+      const V rx = hn::NegMulAdd(t, src.ex(k), src.qx(k)), ry = hn::NegMulAdd(t, src.ey(k), src.qy(k));
+      const V d2 = hn::MulAdd(rx, rx, hn::Mul(ry, ry));
+      const auto closer = hn::Lt(d2, best);
+      best = hn::IfThenElse(closer, d2, best);
+      if (k > 0) bk = hn::IfThenElse(closer, hn::Set(d, static_cast<float>(k)), bk);
+    }
+    keep = hn::And(rest, hn::Or(inside, hn::Le(best, cx.cull)));
+    if (!hn::AllFalse(d, keep)) {
+      // log(1 − D) = −softplus(x) = −max(x, 0) − log(1 + e^−|x|). Kept pairs have |x| ≤ κ; the clamp only
+      // keeps the dropped lanes in Exp's range.
+      const V xa = hn::Min(hn::Mul(best, cx.kappa), cx.x_max);
+      const V e = hn::Exp(d, hn::Neg(xa));
+      const V sp = hn::Add(hn::IfThenElseZero(inside, xa), hn::Log1p(d, e));
+      delta = hn::Neg(sp);
+      // D·δ = sigmoid(±|x|)·δ: 1/(1 + e) inside, −e/(1 + e) outside.
+      Dsig = hn::Div(hn::IfThenElse(inside, cx.one, hn::Neg(e)), hn::Add(cx.one, e));
+    }
+  }
+  out.touched = MaskBits(d, hn::Or(deep, keep));
+  if (out.touched == 0) return false;
+  out.kept = MaskBits(d, keep);
+  hn::Store(delta, d, out.delta);
+  hn::Store(Dsig, d, out.D);
+  hn::Store(bk, d, out.edge);
+  return true;
+}
+
+// Adds lane `lane`'s term to its pixel (log ε, in double, for a deep one) and, if kept, appends its pair
+// (edge from idx[k] to idx[k + 1]).
+template <class D>
+HWY_INLINE void Emit(Context<D>& cx, const LaneResults& r, int lane, size_t pixel, const int32_t* idx0,
+                     const int32_t* idx1, const int32_t* idx2) {
+  if (!((r.kept >> lane) & 1)) {
+    cx.log_t[pixel] += cx.log_eps;
+    return;
+  }
+  cx.log_t[pixel] += r.delta[lane];
+  const int k = static_cast<int>(r.edge[lane]);
+  const int32_t* idx[4] = {idx0, idx1, idx2, idx0};
+  SoftPairs& p = *cx.pairs;
+  p.pixel[cx.n] = static_cast<int>(pixel);
+  p.a[cx.n] = *idx[k];
+  p.b[cx.n] = *idx[k + 1];
+  p.w[cx.n] = r.D[lane] * cx.inv_sigma;
+  ++cx.n;
+}
+
+// Small boxes, one face per lane (structure of arrays, faces in the order of increasing box area, padded
+// with empty faces to a multiple of the lanes): lane i of group g is pixel m of face g·N + i's box.
+enum SmallField { kS0, kSX, kSY, kT0, kTX, kTY, kQX, kQY, kEX, kEY, kPerEdge };
+enum SmallFaceField { kArea = 3 * kPerEdge, kBw, kInvBw, kFloatFields };
+enum SmallIntField { kPix0, kIdx0, kIdx1, kIdx2, kIntFields };
+struct SmallFaces {
+  size_t stride = 0;  // entries per field
+  std::vector<float> f;
+  std::vector<int32_t> i;
+  const float* field(int k, SmallField q) const { return f.data() + (kPerEdge * k + q) * stride; }
+};
+
+template <class D>
+struct SmallSource {
+  using V = hn::Vec<D>;
+  D d;
+  const SmallFaces* sf;
+  size_t at;
+  V dx, dy, q_x, q_y;
+  V load(int k, SmallField q) const { return hn::LoadU(d, sf->field(k, q) + at); }
+  V s(int k) const { return hn::MulAdd(load(k, kSY), dy, hn::MulAdd(load(k, kSX), dx, load(k, kS0))); }
+  V t(int k) const { return hn::MulAdd(load(k, kTY), dy, hn::MulAdd(load(k, kTX), dx, load(k, kT0))); }
+  V qx(int k) const { return hn::MulAdd(q_x, dx, load(k, kQX)); }
+  V qy(int k) const { return hn::MulAdd(q_y, dy, load(k, kQY)); }
+  V ex(int k) const { return load(k, kEX); }
+  V ey(int k) const { return load(k, kEY); }
+};
+
+// A face's per-edge values at the centre (uo, vo) of pixel (xo, yo), and their steps per pixel, in the
+// units above, as double.
+struct EdgeForms {
+  double s0[3], sx[3], sy[3], t0[3], tx[3], ty[3], qx[3], qy[3], ex[3], ey[3];
+};
+void edge_forms(const RasterFace& f, double uo, double vo, double du, double dv, double inv_r, EdgeForms& e) {
+  for (int k = 0; k < 3; ++k) {
+    const double qx = uo - f.px[k], qy = vo - f.py[k];
+    e.s0[k] = f.degenerate ? -0.5 : (f.ex[k] * qy - f.ey[k] * qx) * f.nscale[k] * inv_r;
+    e.sx[k] = -f.ey[k] * f.nscale[k] * du * inv_r;
+    e.sy[k] = f.ex[k] * f.nscale[k] * dv * inv_r;
+    e.t0[k] = (qx * f.ex[k] + qy * f.ey[k]) * f.inv_len2[k];
+    e.tx[k] = f.ex[k] * f.inv_len2[k] * du;
+    e.ty[k] = f.ey[k] * f.inv_len2[k] * dv;
+    e.qx[k] = qx * inv_r, e.qy[k] = qy * inv_r;
+    e.ex[k] = f.ex[k] * inv_r, e.ey[k] = f.ey[k] * inv_r;
+  }
+}
+
+// One face's chunk of lanes at offsets (dx, dy) from the origin of `e` (broadcast constants).
+template <class D>
+struct ChunkSource {
+  using V = hn::Vec<D>;
+  D d;
+  const EdgeForms* e;
+  V dx, dy, q_x, q_y;
+  V set(double x) const { return hn::Set(d, static_cast<float>(x)); }
+  V s(int k) const { return hn::MulAdd(set(e->sy[k]), dy, hn::MulAdd(set(e->sx[k]), dx, set(e->s0[k]))); }
+  V t(int k) const { return hn::MulAdd(set(e->ty[k]), dy, hn::MulAdd(set(e->tx[k]), dx, set(e->t0[k]))); }
+  V qx(int k) const { return hn::MulAdd(q_x, dx, set(e->qx[k])); }
+  V qy(int k) const { return hn::MulAdd(q_y, dy, set(e->qy[k])); }
+  V ex(int k) const { return set(e->ex[k]); }
+  V ey(int k) const { return set(e->ey[k]); }
+};
+
+// Boxes of at most kSmallArea pixels and kSmallSide pixels a side go one face per lane: at the coarse stages
+// most faces cover one to a few pixels, which would leave a face's own vector mostly idle. The side bounds
+// the lanes' offsets from the box's corner, hence the float rounding.
+constexpr int kSmallArea = 64, kSmallSide = 16;
+
+void SoftForward(const RasterFace* faces, size_t count, const RasterConstants& c, double* log_t,
+                 SoftPairs& pairs) {
+  using D = hn::ScalableTag<float>;
+  using V = hn::Vec<D>;
+  const D d;
+  const hn::RebindToSigned<D> di;
+  const size_t N = hn::Lanes(d);
+  const int W = c.width, H = c.height;
+  const double du = 2.0 / W, dv = -2.0 / H;  // the step from one pixel centre to the next in u and in v
+  const double inv_r = 1.0 / c.r;
+  Context<D> cx;
+  cx.d = d;
+  cx.zero = hn::Zero(d), cx.one = hn::Set(d, 1.0f), cx.neg_one = hn::Set(d, -1.0f);
+  cx.cull = hn::Set(d, static_cast<float>(c.cull_d2 * inv_r * inv_r));
+  cx.kappa = hn::Set(d, static_cast<float>(c.cull_d2 * c.inv_sigma));
+  cx.x_max = hn::Set(d, 80.0f);
+  cx.log_eps = c.log_eps, cx.inv_sigma = c.inv_sigma, cx.width = W, cx.log_t = log_t, cx.pairs = &pairs, cx.n = pairs.count;
+  const V q_x = hn::Set(d, static_cast<float>(du * inv_r)), q_y = hn::Set(d, static_cast<float>(dv * inv_r));
+  const V iota = hn::Iota(d, 0.0f), half = hn::Set(d, 0.5f);
+  LaneResults res;
+
+  // Sort the small boxes by area (counting sort), the rest keep their order.
+  thread_local std::vector<uint32_t> order;
+  thread_local SmallFaces sf;
+  size_t starts[kSmallArea + 2] = {0};
+  const auto area_of = [](const RasterFace& f) {
+    return static_cast<size_t>(f.x1 - f.x0 + 1) * static_cast<size_t>(f.y1 - f.y0 + 1);
+  };
+  const auto bucket = [&](const RasterFace& f) {  // kSmallArea + 1: not small
+    const bool small = f.x1 - f.x0 < kSmallSide && f.y1 - f.y0 < kSmallSide;
+    return small ? std::min(area_of(f), size_t{kSmallArea + 1}) : size_t{kSmallArea + 1};
+  };
+  for (size_t j = 0; j < count; ++j) ++starts[bucket(faces[j])];
+  size_t total_area = 0;
+  for (int a = 0, at = 0; a <= kSmallArea + 1; ++a) {
+    const size_t k = starts[a];
+    starts[a] = at, at += static_cast<int>(k);
+  }
+  order.resize(count);
+  for (size_t j = 0; j < count; ++j) {
+    total_area += area_of(faces[j]);
+    order[starts[bucket(faces[j])]++] = static_cast<uint32_t>(j);
+  }
+  const size_t n_small = starts[kSmallArea];  // after the scatter, starts[a] is the end of bucket a
+  if (cx.n + total_area + N > pairs.pixel.size()) reserve_pairs(pairs, cx.n + total_area + N);
+
+  sf.stride = (n_small + N - 1) / N * N;
+  sf.f.assign(kFloatFields * sf.stride, 0.0f);  // padding: area 0, no lane valid
+  sf.i.assign(kIntFields * sf.stride, 0);
+  for (size_t j = 0; j < n_small; ++j) {
+    const RasterFace& f = faces[order[j]];
+    EdgeForms e;
+    edge_forms(f, du * f.x0 + (1.0 / W - 1.0), 1.0 + dv * f.y0 - 1.0 / H, du, dv, inv_r, e);
+    const double* src[kPerEdge] = {e.s0, e.sx, e.sy, e.t0, e.tx, e.ty, e.qx, e.qy, e.ex, e.ey};
+    for (int k = 0; k < 3; ++k)
+      for (int q = 0; q < kPerEdge; ++q) sf.f[(kPerEdge * k + q) * sf.stride + j] = static_cast<float>(src[q][k]);
+    const int bw = f.x1 - f.x0 + 1;
+    sf.f[kArea * sf.stride + j] = static_cast<float>(area_of(f));
+    sf.f[kBw * sf.stride + j] = static_cast<float>(bw);
+    sf.f[kInvBw * sf.stride + j] = 1.0f / static_cast<float>(bw);
+    sf.i[kPix0 * sf.stride + j] = f.y0 * W + f.x0;
+    for (int k = 0; k < 3; ++k) sf.i[(kIdx0 + k) * sf.stride + j] = f.idx[k];
+  }
+  SmallSource<D> ss{d, &sf, 0, cx.zero, cx.zero, q_x, q_y};
+  const float* area = sf.f.data() + kArea * sf.stride;
+  const int32_t* pix0 = sf.i.data() + kPix0 * sf.stride;
+  const int32_t* idx0 = sf.i.data() + kIdx0 * sf.stride;
+  const int32_t* idx1 = sf.i.data() + kIdx1 * sf.stride;
+  const int32_t* idx2 = sf.i.data() + kIdx2 * sf.stride;
+  const V Wf = hn::Set(d, static_cast<float>(W));
+  alignas(64) int32_t lane_pixel[HWY_LANES(float)];
+  for (size_t g = 0; g < n_small; g += N) {
+    ss.at = g;
+    const V a = hn::LoadU(d, area + g), bw = hn::LoadU(d, sf.f.data() + kBw * sf.stride + g),
+            inv_bw = hn::LoadU(d, sf.f.data() + kInvBw * sf.stride + g);
+    const auto p0 = hn::LoadU(di, pix0 + g);
+    const int slots = static_cast<int>(area[std::min(g + N, n_small) - 1]);  // the group's largest
+    for (int m = 0; m < slots; ++m) {
+      const V M = hn::Set(d, static_cast<float>(m));
+      // The row ⌊(m + ½)/bw⌋, exact in float for these small m.
+      ss.dy = hn::Floor(hn::Mul(hn::Add(M, half), inv_bw));
+      ss.dx = hn::NegMulAdd(ss.dy, bw, M);
+      if (!Evaluate(cx, ss, hn::Lt(M, a), res)) continue;
+      hn::Store(hn::Add(p0, hn::ConvertTo(di, hn::MulAdd(ss.dy, Wf, ss.dx))), di, lane_pixel);
+      for (uint64_t l = res.touched; l != 0; l &= l - 1) {
+        const int lane = __builtin_ctzll(l);
+        const size_t j = g + static_cast<size_t>(lane);
+        Emit(cx, res, lane, static_cast<size_t>(lane_pixel[lane]), idx0 + j, idx1 + j, idx2 + j);
       }
     }
   }
-  pairs.count = n;
+
+  // Larger boxes, a face at a time: boxes at most 2N pixels wide as one run of bw·bh pixels (several rows
+  // per vector), wider boxes a row at a time; the origin moves with the run's row or the row's chunk.
+  ChunkSource<D> cs{d, nullptr, cx.zero, cx.zero, q_x, q_y};
+  alignas(64) int32_t t_dx[HWY_LANES(float)], t_dy[HWY_LANES(float)];
+  const auto chunk = [&](const RasterFace& f, int xo, int yo, hn::Mask<D> valid) HWY_ATTR {
+    EdgeForms e;
+    edge_forms(f, du * xo + (1.0 / W - 1.0), 1.0 + dv * yo - 1.0 / H, du, dv, inv_r, e);
+    cs.e = &e;
+    if (!Evaluate(cx, cs, valid, res)) return;
+    hn::Store(hn::ConvertTo(di, cs.dx), di, t_dx);
+    hn::Store(hn::ConvertTo(di, cs.dy), di, t_dy);
+    const size_t origin = static_cast<size_t>(yo) * W + static_cast<size_t>(xo);
+    for (uint64_t l = res.touched; l != 0; l &= l - 1) {
+      const int lane = __builtin_ctzll(l);
+      Emit(cx, res, lane, origin + static_cast<size_t>(t_dy[lane]) * W + static_cast<size_t>(t_dx[lane]),
+           &f.idx[0], &f.idx[1], &f.idx[2]);
+    }
+  };
+  for (size_t j = n_small; j < count; ++j) {
+    const RasterFace& f = faces[order[j]];
+    const int bw = f.x1 - f.x0 + 1;
+    const size_t box = area_of(f);
+    // Within a run the lane's row is ⌊(p + ½)/bw⌋, exact in float for p < 2²¹.
+    if (bw <= static_cast<int>(2 * N) && box < (size_t{1} << 20)) {
+      const V bwv = hn::Set(d, static_cast<float>(bw)), inv_bw = hn::Set(d, 1.0f / static_cast<float>(bw));
+      const V boxv = hn::Set(d, static_cast<float>(box));
+      for (int p = 0; p < static_cast<int>(box); p += static_cast<int>(N)) {
+        const int row = p / bw;
+        const V P = hn::Add(iota, hn::Set(d, static_cast<float>(p)));
+        const V y_abs = hn::Floor(hn::Mul(hn::Add(P, half), inv_bw));
+        cs.dx = hn::NegMulAdd(y_abs, bwv, P);
+        cs.dy = hn::Sub(y_abs, hn::Set(d, static_cast<float>(row)));
+        chunk(f, f.x0, f.y0 + row, hn::Lt(P, boxv));
+      }
+    } else {
+      cs.dx = iota, cs.dy = cx.zero;
+      for (int y = f.y0; y <= f.y1; ++y)
+        for (int x = f.x0; x <= f.x1; x += static_cast<int>(N))
+          chunk(f, x, y, hn::FirstN(d, static_cast<size_t>(f.x1 - x + 1)));
+    }
+  }
+  pairs.count = cx.n;
 }
 
-void Finalize(size_t n, double* log_t, const double* prod, double* alpha) {
+void Finalize(size_t n, const double* log_t, double* alpha) {
   const hn::ScalableTag<double> d;
   const size_t N = hn::Lanes(d);
-  const auto zero = hn::Zero(d), one = hn::Set(d, 1.0);
+  const auto zero = hn::Zero(d);
   size_t i = 0;
   for (; i + N <= n; i += N) {
-    auto lt = hn::LoadU(d, log_t + i);
-    const auto pr = hn::LoadU(d, prod + i);
-    const auto has_prod = hn::Ne(pr, one);
-    // Most pixels lie outside every face (nothing to do) or in the plain inside (no product).
-    if (hn::AllFalse(d, has_prod) && hn::AllTrue(d, hn::Eq(lt, zero))) {
+    const auto lt = hn::LoadU(d, log_t + i);
+    const auto covered = hn::Ne(lt, zero);
+    // Most pixels lie outside every face's reach.
+    if (hn::AllFalse(d, covered)) {
       hn::StoreU(zero, d, alpha + i);
       continue;
     }
-    if (!hn::AllFalse(d, has_prod)) lt = hn::Sub(lt, hn::IfThenElseZero(has_prod, hn::Log(d, pr)));
-    hn::StoreU(lt, d, log_t + i);
-    hn::StoreU(hn::IfThenElseZero(hn::Ne(lt, zero), hn::Neg(hn::Expm1(d, lt))), d, alpha + i);
+    hn::StoreU(hn::IfThenElseZero(covered, hn::Neg(hn::Expm1(d, lt))), d, alpha + i);
   }
-  for (; i < n; ++i) {
-    if (prod[i] != 1.0) log_t[i] -= std::log(prod[i]);
-    alpha[i] = log_t[i] == 0 ? 0.0 : -std::expm1(log_t[i]);
+  for (; i < n; ++i) alpha[i] = log_t[i] == 0 ? 0.0 : -std::expm1(log_t[i]);
+}
+
+// The backward pass over the pairs, a vector of pairs at a time in double (the reference's formula,
+// soft_rasterize.cpp): the pixel's centre from its index, the endpoints gathered, the nearest point on
+// the segment recomputed; the four sums scattered one lane at a time (pairs share vertices).
+void Backward(const SoftPairs& q, int W, int H, const double* u_of, const double* v_of, const double* dL_dalpha,
+              const double* alpha, double* g_u, double* g_v) {
+  const hn::ScalableTag<double> d;
+  const hn::Rebind<int32_t, decltype(d)> d32;
+  const hn::RebindToSigned<decltype(d)> di;
+  using V = hn::Vec<decltype(d)>;
+  const size_t N = hn::Lanes(d);
+  const V zero = hn::Zero(d), one = hn::Set(d, 1.0), half = hn::Set(d, 0.5), minus_two = hn::Set(d, -2.0);
+  const V Wv = hn::Set(d, W), inv_W = hn::Set(d, 1.0 / W);
+  const V du = hn::Set(d, 2.0 / W), u_off = hn::Set(d, 1.0 / W - 1.0);
+  const V dv = hn::Set(d, -2.0 / H), v_off = hn::Set(d, 1.0 - 1.0 / H);
+  alignas(64) double cax[HWY_LANES(double)], cay[HWY_LANES(double)], cbx[HWY_LANES(double)],
+      cby[HWY_LANES(double)], w_tail[HWY_LANES(double)];
+  alignas(64) int32_t p_tail[HWY_LANES(double)], a_tail[HWY_LANES(double)], b_tail[HWY_LANES(double)];
+  for (size_t j = 0; j < q.count; j += N) {
+    const size_t m = std::min(N, q.count - j);
+    const int32_t *pp = q.pixel.data() + j, *pa = q.a.data() + j, *pb = q.b.data() + j;
+    const double* pw = q.w.data() + j;
+    if (m < N) {  // the last pairs, through a copy padded with pair 0's (its lanes not scattered)
+      for (size_t l = 0; l < N; ++l) {
+        const size_t s = l < m ? j + l : 0;
+        p_tail[l] = q.pixel[s], a_tail[l] = q.a[s], b_tail[l] = q.b[s], w_tail[l] = q.w[s];
+      }
+      pp = p_tail, pa = a_tail, pb = b_tail, pw = w_tail;
+    }
+    const auto p32 = hn::LoadU(d32, pp);
+    const auto pix = hn::PromoteTo(di, p32), ia = hn::PromoteTo(di, hn::LoadU(d32, pa)),
+               ib = hn::PromoteTo(di, hn::LoadU(d32, pb));
+    const V pf = hn::PromoteTo(d, p32);
+    // The row ⌊(p + ½)/W⌋: exact, the quotient is at least 1/(2W) from an integer.
+    const V y = hn::Floor(hn::Mul(hn::Add(pf, half), inv_W));
+    const V x = hn::NegMulAdd(y, Wv, pf);
+    const V u = hn::MulAdd(x, du, u_off), v = hn::MulAdd(y, dv, v_off);
+    const V ua = hn::GatherIndex(d, u_of, ia), va = hn::GatherIndex(d, v_of, ia);
+    const V ex = hn::Sub(hn::GatherIndex(d, u_of, ib), ua), ey = hn::Sub(hn::GatherIndex(d, v_of, ib), va);
+    const V qx = hn::Sub(u, ua), qy = hn::Sub(v, va);
+    const V l2 = hn::MulAdd(ex, ex, hn::Mul(ey, ey));
+    const V t = hn::IfThenElseZero(
+        hn::Gt(l2, zero), hn::Min(hn::Max(hn::Div(hn::MulAdd(qx, ex, hn::Mul(qy, ey)), l2), zero), one));
+    const V rx = hn::NegMulAdd(t, ex, qx), ry = hn::NegMulAdd(t, ey, qy);
+    const V g = hn::Mul(hn::GatherIndex(d, dL_dalpha, pix), hn::Sub(one, hn::GatherIndex(d, alpha, pix)));
+    const V gx = hn::Mul(minus_two, hn::Mul(g, hn::LoadU(d, pw)));
+    const V ca = hn::Mul(gx, hn::Sub(one, t)), cb = hn::Mul(gx, t);
+    hn::Store(hn::Mul(ca, rx), d, cax);
+    hn::Store(hn::Mul(ca, ry), d, cay);
+    hn::Store(hn::Mul(cb, rx), d, cbx);
+    hn::Store(hn::Mul(cb, ry), d, cby);
+    for (size_t l = 0; l < m; ++l) {
+      g_u[pa[l]] += cax[l], g_v[pa[l]] += cay[l];
+      g_u[pb[l]] += cbx[l], g_v[pb[l]] += cby[l];
+    }
   }
 }
 
@@ -201,10 +442,11 @@ struct Kernels {
   decltype(&N_SSSE3::SoftForward) forward;
   decltype(&N_SSSE3::Finalize) finalize;
   decltype(&N_SSSE3::IouSums) iou_sums;
+  decltype(&N_SSSE3::Backward) backward;
 };
 
 // Best first. The CPU features each Highway target assumes (hwy/targets.cc).
-#define SHAPE_KERNELS(ns) &ns::SoftForward, &ns::Finalize, &ns::IouSums
+#define SHAPE_KERNELS(ns) &ns::SoftForward, &ns::Finalize, &ns::IouSums, &ns::Backward
 const Kernels kKernels[] = {
 #if HWY_TARGETS & HWY_AVX3
     {"AVX3",
@@ -264,17 +506,20 @@ const Kernels& kernels() {
 
 }  // namespace
 
-void soft_forward_simd(const std::vector<RasterFace>& faces, const RasterConstants& c, double* log_t,
-                       double* prod, SoftPairs& pairs) {
-  kernels().forward(faces, c, log_t, prod, pairs);
+void soft_forward_simd(const RasterFace* faces, size_t count, const RasterConstants& c, double* log_t,
+                       SoftPairs& pairs) {
+  kernels().forward(faces, count, c, log_t, pairs);
 }
 
-void soft_finalize_simd(size_t n, double* log_t, const double* prod, double* alpha) {
-  kernels().finalize(n, log_t, prod, alpha);
-}
+void soft_finalize_simd(size_t n, const double* log_t, double* alpha) { kernels().finalize(n, log_t, alpha); }
 
 void iou_sums_simd(size_t n, const double* alpha, const double* target, double& inter, double& uni) {
   kernels().iou_sums(n, alpha, target, inter, uni);
+}
+
+void soft_backward_simd(const SoftPairs& pairs, int width, int height, const double* u_of, const double* v_of,
+                        const double* dL_dalpha, const double* alpha, double* g_u, double* g_v) {
+  kernels().backward(pairs, width, height, u_of, v_of, dL_dalpha, alpha, g_u, g_v);
 }
 
 void reserve_pairs(SoftPairs& p, size_t size) {

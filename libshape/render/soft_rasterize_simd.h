@@ -29,15 +29,21 @@ struct RasterConstants {
   double log_eps;    // log ε, a deep-inside face's log(1 − D)
 };
 
-// Adds every face's terms to the per-pixel sums (width·height each): log_t += −max(x, 0) (log ε for deep
-// pixels), prod *= 1 + e^−|x| (folded into log_t whenever it exceeds 1e300), and appends the kept pairs
-// to `pairs` (growing its arrays as needed, `count` updated).
-void soft_forward_simd(const std::vector<RasterFace>& faces, const RasterConstants& c, double* log_t,
-                       double* prod, SoftPairs& pairs);
+// Adds every face's terms to the per-pixel sums (width·height each), log_t += log(1 − D) = −softplus(x)
+// (log ε for deep pixels), and appends the kept pairs to `pairs` (growing its arrays as needed, `count`
+// updated). Float lanes: x, D and w carry float rounding (the bound: docs/conversion.md, "Speed, fourth
+// round"); the sums are double.
+void soft_forward_simd(const RasterFace* faces, size_t count, const RasterConstants& c, double* log_t,
+                       SoftPairs& pairs);
 
-// log_t −= log(prod) where prod ≠ 1, then alpha = −expm1(log_t) (0 where log_t = 0); prod and alpha may be
-// the same array.
-void soft_finalize_simd(size_t n, double* log_t, const double* prod, double* alpha);
+// alpha = −expm1(log_t), 0 where log_t = 0 (n pixels).
+void soft_finalize_simd(size_t n, const double* log_t, double* alpha);
+
+// Adds, for every pair, ∂L/∂(u, v) of its segment's endpoints to g_u, g_v (one entry per vertex), with
+// ∂L/∂d² = dL/dA · (1 − A) · w (accumulate_soft_rasterize_backward's formula, in double). u_of, v_of: the
+// vertices' normalized image coordinates; dL_dalpha, alpha: one value per pixel.
+void soft_backward_simd(const SoftPairs& pairs, int width, int height, const double* u_of, const double* v_of,
+                        const double* dL_dalpha, const double* alpha, double* g_u, double* g_v);
 
 // Σ A·T and Σ (A + T − A·T) over n pixels.
 void iou_sums_simd(size_t n, const double* alpha, const double* target, double& inter, double& uni);
