@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "libshape/core/error.h"
@@ -30,7 +31,10 @@ void project(const Eigen::MatrixXd& V, const Camera& cam, bool with_jacobian, Pr
   for (Eigen::Index i = 0; i < n; ++i) {
     const Eigen::Vector3d x(V(i, 0), V(i, 1), V(i, 2));
     const Eigen::Vector3d c = cam.R * (x - cam.eye);
-    if (!(c.z() > kNearDepth)) continue;
+    if (!(c.z() > kNearDepth)) {
+      p.uv.row(i).setConstant(std::numeric_limits<double>::quiet_NaN());
+      continue;
+    }
     p.in_front[static_cast<size_t>(i)] = 1;
     const double iz = 1.0 / (c.z() * t);
     p.uv(i, 0) = c.x() * iz;
@@ -44,13 +48,17 @@ void project(const Eigen::MatrixXd& V, const Camera& cam, bool with_jacobian, Pr
   }
 }
 
-// Fills `f` for the face (a, b, c) (soft_rasterize_simd.h); false when a vertex is behind the eye or the
-// widened box misses the image.
-bool setup_face(const Projection& P, int a, int b, int c, double r, int W, int H, detail::RasterFace& f) {
-  f.idx[0] = a, f.idx[1] = b, f.idx[2] = c;
+}  // namespace
+
+namespace detail {
+
+bool setup_face(const FaceList& faces, size_t j, const RasterConstants& c, RasterFace& f) {
+  const double r = c.r;
+  const int W = c.width, H = c.height;
+  f.idx[0] = faces.a[j], f.idx[1] = faces.b[j], f.idx[2] = faces.c[j];
   for (int k = 0; k < 3; ++k)
-    if (!P.in_front[static_cast<size_t>(f.idx[k])]) return false;
-  for (int k = 0; k < 3; ++k) f.px[k] = P.uv(f.idx[k], 0), f.py[k] = P.uv(f.idx[k], 1);
+    if (!faces.in_front[f.idx[k]]) return false;
+  for (int k = 0; k < 3; ++k) f.px[k] = faces.u[f.idx[k]], f.py[k] = faces.v[f.idx[k]];
   for (int k = 0; k < 3; ++k) {
     const int k1 = (k + 1) % 3;
     f.ex[k] = f.px[k1] - f.px[k];
@@ -74,6 +82,10 @@ bool setup_face(const Projection& P, int a, int b, int c, double r, int W, int H
   f.y1 = std::min(H - 1, static_cast<int>(std::floor(((1 - vmin) * H - 1) * 0.5)));
   return f.x0 <= f.x1 && f.y0 <= f.y1;
 }
+
+}  // namespace detail
+
+namespace {
 
 // The reference forward pass, one pixel at a time: soft_forward_simd's contract (soft_rasterize_simd.h) but
 // for log_t += −max(x, 0) and prods *= 1 + e^−|x| (in double, the per-pixel logs taken by the caller).
@@ -160,7 +172,6 @@ void soft_rasterize(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Ca
   check_inputs(V, F, s);
   // Per thread, reused: the optimization renders thousands of views, several at once.
   thread_local Projection P;
-  thread_local std::vector<detail::RasterFace> faces;
   project(V, camera, false, P);
   out.width = s.width;
   out.height = s.height;
@@ -171,16 +182,18 @@ void soft_rasterize(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Ca
   c.width = W, c.height = H;
   c.cull_d2 = s.sigma * std::log((1.0 - s.cull_eps) / s.cull_eps);
   c.r = std::sqrt(c.cull_d2), c.inv_sigma = 1.0 / s.sigma, c.log_eps = std::log(s.cull_eps);
-  faces.resize(static_cast<size_t>(F.rows()));
-  size_t count = 0;
-  for (Eigen::Index f = 0; f < F.rows(); ++f)
-    count += setup_face(P, F(f, 0), F(f, 1), F(f, 2), c.r, W, H, faces[count]);
+  const detail::FaceList list{F.col(0).data(), F.col(1).data(), F.col(2).data(), static_cast<size_t>(F.rows()),
+                              P.uv.data(), P.uv.data() + V.rows(), P.in_front.data()};
 
   out.log_transmittance.assign(npix, 0.0);
   out.pairs.count = 0;
   if (s.path == SoftRasterPath::Scalar) {
     // log(1 − D) = −max(x, 0) − log(1 + e^−|x|): the first terms are summed, the second multiplied per
     // pixel (factors in (1, 2]) and logged once, folding the product into the sum before it could overflow.
+    thread_local std::vector<detail::RasterFace> faces;
+    faces.resize(list.count);
+    size_t count = 0;
+    for (size_t f = 0; f < list.count; ++f) count += detail::setup_face(list, f, c, faces[count]);
     std::vector<double>& prods = out.alpha;  // the running product Π(1 + e^−|x|) until the end
     prods.assign(npix, 1.0);
     soft_forward_scalar(faces.data(), count, c, out.log_transmittance.data(), prods.data(), out.pairs);
@@ -190,7 +203,7 @@ void soft_rasterize(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Ca
     }
   } else {
     out.alpha.resize(npix);
-    detail::soft_forward_simd(faces.data(), count, c, out.log_transmittance.data(), out.pairs);
+    detail::soft_forward_simd(list, c, out.log_transmittance.data(), out.pairs);
     detail::soft_finalize_simd(npix, out.log_transmittance.data(), out.alpha.data());
   }
 }

@@ -197,13 +197,17 @@ struct ChunkSource {
 // the lanes' offsets from the box's corner, hence the float rounding.
 constexpr int kSmallArea = 64, kSmallSide = 16;
 
-void SoftForward(const RasterFace* faces, size_t count, const RasterConstants& c, double* log_t,
-                 SoftPairs& pairs) {
+void SoftForward(const FaceList& faces, const RasterConstants& c, double* log_t, SoftPairs& pairs) {
   using D = hn::ScalableTag<float>;
   using V = hn::Vec<D>;
   const D d;
   const hn::RebindToSigned<D> di;
-  const size_t N = hn::Lanes(d);
+  const hn::ScalableTag<double> dd;  // the set-up, in double
+  const hn::Rebind<int32_t, decltype(dd)> d32;
+  const hn::Rebind<float, decltype(dd)> dfh;
+  const hn::RebindToSigned<decltype(dd)> d64;
+  using VD = hn::Vec<decltype(dd)>;
+  const size_t N = hn::Lanes(d), Nd = hn::Lanes(dd);
   const int W = c.width, H = c.height;
   const double du = 2.0 / W, dv = -2.0 / H;  // the step from one pixel centre to the next in u and in v
   const double inv_r = 1.0 / c.r;
@@ -213,52 +217,138 @@ void SoftForward(const RasterFace* faces, size_t count, const RasterConstants& c
   cx.cull = hn::Set(d, static_cast<float>(c.cull_d2 * inv_r * inv_r));
   cx.kappa = hn::Set(d, static_cast<float>(c.cull_d2 * c.inv_sigma));
   cx.x_max = hn::Set(d, 80.0f);
-  cx.log_eps = c.log_eps, cx.inv_sigma = c.inv_sigma, cx.width = W, cx.log_t = log_t, cx.pairs = &pairs, cx.n = pairs.count;
+  cx.log_eps = c.log_eps, cx.inv_sigma = c.inv_sigma, cx.width = W, cx.log_t = log_t, cx.pairs = &pairs;
+  cx.n = pairs.count;
   const V q_x = hn::Set(d, static_cast<float>(du * inv_r)), q_y = hn::Set(d, static_cast<float>(dv * inv_r));
   const V iota = hn::Iota(d, 0.0f), half = hn::Set(d, 0.5f);
   LaneResults res;
-
-  // Sort the small boxes by area (counting sort), the rest keep their order.
+  thread_local std::vector<int32_t> box;  // per face: x0, y0, x1, y1 (x1 < x0: no box)
   thread_local std::vector<uint32_t> order;
+  thread_local std::vector<RasterFace> large;
   thread_local SmallFaces sf;
+  const size_t nf = faces.count;
+
+  // Every face's widened pixel box, as setup_face computes it (the same double operations), a vector of
+  // faces at a time; a vertex behind the eye has NaN coordinates.
+  box.resize(4 * (nf + Nd));
+  alignas(64) int32_t ta[HWY_LANES(double)], tb[HWY_LANES(double)], tc[HWY_LANES(double)];
+  const auto gather3 = [&](size_t j, size_t m, const int32_t* a, const int32_t* b, const int32_t* cc,
+                           VD (&u)[3], VD (&v)[3]) HWY_ATTR {
+    for (size_t l = 0; l < Nd; ++l) {  // lanes past m repeat the last face
+      const size_t s = j + std::min(l, m - 1);
+      ta[l] = a[s], tb[l] = b[s], tc[l] = cc[s];
+    }
+    const int32_t* t[3] = {ta, tb, tc};
+    for (int k = 0; k < 3; ++k) {
+      const auto i = hn::PromoteTo(d64, hn::LoadU(d32, t[k]));
+      u[k] = hn::GatherIndex(dd, faces.u, i), v[k] = hn::GatherIndex(dd, faces.v, i);
+    }
+  };
+  const VD rv = hn::Set(dd, c.r), onev = hn::Set(dd, 1.0), halfv = hn::Set(dd, 0.5), zerov = hn::Zero(dd);
+  const VD Wv = hn::Set(dd, W), Hv = hn::Set(dd, H);
+  for (size_t j = 0; j < nf; j += Nd) {
+    const size_t m = std::min(Nd, nf - j);
+    VD u[3], v[3];
+    gather3(j, m, faces.a, faces.b, faces.c, u, v);
+    auto ok = hn::FirstN(dd, m);
+    for (int k = 0; k < 3; ++k) ok = hn::And(ok, hn::And(hn::Eq(u[k], u[k]), hn::Eq(v[k], v[k])));
+    const VD umin = hn::Sub(hn::Min(hn::Min(u[0], u[1]), u[2]), rv), umax = hn::Add(hn::Max(hn::Max(u[0], u[1]), u[2]), rv);
+    const VD vmin = hn::Sub(hn::Min(hn::Min(v[0], v[1]), v[2]), rv), vmax = hn::Add(hn::Max(hn::Max(v[0], v[1]), v[2]), rv);
+    // Clamped in double first, so that the conversion to int cannot overflow.
+    const VD x0 = hn::Min(hn::Max(hn::Ceil(hn::Mul(hn::Sub(hn::Mul(hn::Add(umin, onev), Wv), onev), halfv)), zerov), Wv);
+    const VD x1 = hn::Max(hn::Min(hn::Floor(hn::Mul(hn::Sub(hn::Mul(hn::Add(umax, onev), Wv), onev), halfv)), hn::Sub(Wv, onev)), hn::Set(dd, -1.0));
+    const VD y0 = hn::Min(hn::Max(hn::Ceil(hn::Mul(hn::Sub(hn::Mul(hn::Sub(onev, vmax), Hv), onev), halfv)), zerov), Hv);
+    const VD y1 = hn::Max(hn::Min(hn::Floor(hn::Mul(hn::Sub(hn::Mul(hn::Sub(onev, vmin), Hv), onev), halfv)), hn::Sub(Hv, onev)), hn::Set(dd, -1.0));
+    ok = hn::And(ok, hn::And(hn::Le(x0, x1), hn::Le(y0, y1)));
+    hn::StoreU(hn::DemoteTo(d32, hn::IfThenElseZero(ok, x0)), d32, box.data() + j);
+    hn::StoreU(hn::DemoteTo(d32, hn::IfThenElseZero(ok, y0)), d32, box.data() + (nf + Nd) + j);
+    hn::StoreU(hn::DemoteTo(d32, hn::IfThenElse(ok, x1, hn::Set(dd, -1.0))), d32, box.data() + 2 * (nf + Nd) + j);
+    hn::StoreU(hn::DemoteTo(d32, hn::IfThenElseZero(ok, y1)), d32, box.data() + 3 * (nf + Nd) + j);
+  }
+  const int32_t *bx0 = box.data(), *by0 = bx0 + (nf + Nd), *bx1 = by0 + (nf + Nd), *by1 = bx1 + (nf + Nd);
+
+  // Sort the small boxes by area (counting sort); the large ones keep their order and are set up one at a
+  // time (setup_face).
   size_t starts[kSmallArea + 2] = {0};
-  const auto area_of = [](const RasterFace& f) {
-    return static_cast<size_t>(f.x1 - f.x0 + 1) * static_cast<size_t>(f.y1 - f.y0 + 1);
+  const auto bucket = [&](size_t j) -> size_t {  // 0: no box; kSmallArea + 1: not small
+    const int bw = bx1[j] - bx0[j] + 1, bh = by1[j] - by0[j] + 1;
+    if (bw <= 0) return 0;
+    if (bw > kSmallSide || bh > kSmallSide) return kSmallArea + 1;
+    return std::min(static_cast<size_t>(bw) * static_cast<size_t>(bh), size_t{kSmallArea + 1});
   };
-  const auto bucket = [&](const RasterFace& f) {  // kSmallArea + 1: not small
-    const bool small = f.x1 - f.x0 < kSmallSide && f.y1 - f.y0 < kSmallSide;
-    return small ? std::min(area_of(f), size_t{kSmallArea + 1}) : size_t{kSmallArea + 1};
-  };
-  for (size_t j = 0; j < count; ++j) ++starts[bucket(faces[j])];
-  size_t total_area = 0;
-  for (int a = 0, at = 0; a <= kSmallArea + 1; ++a) {
+  for (size_t j = 0; j < nf; ++j) ++starts[bucket(j)];
+  for (size_t a = 0, at = 0; a <= kSmallArea + 1; ++a) {
     const size_t k = starts[a];
-    starts[a] = at, at += static_cast<int>(k);
+    starts[a] = at, at += k;
   }
-  order.resize(count);
-  for (size_t j = 0; j < count; ++j) {
-    total_area += area_of(faces[j]);
-    order[starts[bucket(faces[j])]++] = static_cast<uint32_t>(j);
+  order.resize(nf);
+  size_t total_area = 0;
+  for (size_t j = 0; j < nf; ++j) {
+    total_area += static_cast<size_t>(std::max(0, bx1[j] - bx0[j] + 1)) * static_cast<size_t>(by1[j] - by0[j] + 1);
+    order[starts[bucket(j)]++] = static_cast<uint32_t>(j);
   }
-  const size_t n_small = starts[kSmallArea];  // after the scatter, starts[a] is the end of bucket a
+  // After the scatter starts[a] is the end of bucket a.
+  const size_t small_begin = starts[0], small_end = starts[kSmallArea], n_small = small_end - small_begin;
   if (cx.n + total_area + N > pairs.pixel.size()) reserve_pairs(pairs, cx.n + total_area + N);
 
+  // The small faces' per-edge forms at their box's corner, a vector of faces at a time, into the
+  // structure of arrays (padding: area 0, no lane valid).
   sf.stride = (n_small + N - 1) / N * N;
-  sf.f.assign(kFloatFields * sf.stride, 0.0f);  // padding: area 0, no lane valid
-  sf.i.assign(kIntFields * sf.stride, 0);
-  for (size_t j = 0; j < n_small; ++j) {
-    const RasterFace& f = faces[order[j]];
-    EdgeForms e;
-    edge_forms(f, du * f.x0 + (1.0 / W - 1.0), 1.0 + dv * f.y0 - 1.0 / H, du, dv, inv_r, e);
-    const double* src[kPerEdge] = {e.s0, e.sx, e.sy, e.t0, e.tx, e.ty, e.qx, e.qy, e.ex, e.ey};
-    for (int k = 0; k < 3; ++k)
-      for (int q = 0; q < kPerEdge; ++q) sf.f[(kPerEdge * k + q) * sf.stride + j] = static_cast<float>(src[q][k]);
-    const int bw = f.x1 - f.x0 + 1;
-    sf.f[kArea * sf.stride + j] = static_cast<float>(area_of(f));
-    sf.f[kBw * sf.stride + j] = static_cast<float>(bw);
-    sf.f[kInvBw * sf.stride + j] = 1.0f / static_cast<float>(bw);
-    sf.i[kPix0 * sf.stride + j] = f.y0 * W + f.x0;
-    for (int k = 0; k < 3; ++k) sf.i[(kIdx0 + k) * sf.stride + j] = f.idx[k];
+  sf.f.resize(kFloatFields * sf.stride);
+  sf.i.resize(kIntFields * sf.stride);
+  std::fill(sf.f.begin() + kArea * sf.stride + n_small, sf.f.begin() + (kArea + 1) * sf.stride, 0.0f);
+  const uint32_t* small = order.data() + small_begin;
+  const VD du_v = hn::Set(dd, du), dv_v = hn::Set(dd, dv), inv_r_v = hn::Set(dd, inv_r);
+  const VD u_off = hn::Set(dd, 1.0 / W - 1.0), v_off = hn::Set(dd, 1.0 - 1.0 / H);
+  alignas(64) int32_t tx0[HWY_LANES(double)], ty0[HWY_LANES(double)];
+  alignas(64) int32_t sa[HWY_LANES(double)], sb[HWY_LANES(double)], sc[HWY_LANES(double)];
+  for (size_t s = 0; s < n_small; s += Nd) {
+    const size_t m = std::min(Nd, n_small - s);
+    for (size_t l = 0; l < Nd; ++l) {
+      const size_t j = small[s + std::min(l, m - 1)];
+      sa[l] = faces.a[j], sb[l] = faces.b[j], sc[l] = faces.c[j], tx0[l] = bx0[j], ty0[l] = by0[j];
+      if (l >= m) continue;
+      const int bw = bx1[j] - bx0[j] + 1, bh = by1[j] - by0[j] + 1;
+      sf.f[kArea * sf.stride + s + l] = static_cast<float>(bw * bh);
+      sf.f[kBw * sf.stride + s + l] = static_cast<float>(bw);
+      sf.f[kInvBw * sf.stride + s + l] = 1.0f / static_cast<float>(bw);
+      sf.i[kPix0 * sf.stride + s + l] = by0[j] * W + bx0[j];
+      sf.i[kIdx0 * sf.stride + s + l] = faces.a[j];
+      sf.i[kIdx1 * sf.stride + s + l] = faces.b[j];
+      sf.i[kIdx2 * sf.stride + s + l] = faces.c[j];
+    }
+    VD px[3], py[3];
+    gather3(0, Nd, sa, sb, sc, px, py);
+    VD ex[3], ey[3], il2[3];
+    for (int k = 0; k < 3; ++k) {
+      const int k1 = k == 2 ? 0 : k + 1;
+      ex[k] = hn::Sub(px[k1], px[k]), ey[k] = hn::Sub(py[k1], py[k]);
+      const VD l2 = hn::Add(hn::Mul(ex[k], ex[k]), hn::Mul(ey[k], ey[k]));
+      il2[k] = hn::IfThenElseZero(hn::Gt(l2, zerov), hn::Div(onev, l2));
+    }
+    const VD area2 = hn::Sub(hn::Mul(ex[0], hn::Sub(py[2], py[0])), hn::Mul(ey[0], hn::Sub(px[2], px[0])));
+    // A degenerate face has no inside: s_k = −r/2, never far, inside or deep (setup_face's nscale 0).
+    const auto degenerate = hn::Or(hn::Eq(area2, zerov), hn::Not(hn::IsFinite(area2)));
+    const VD uo = hn::MulAdd(hn::PromoteTo(dd, hn::LoadU(d32, tx0)), du_v, u_off);
+    const VD vo = hn::MulAdd(hn::PromoteTo(dd, hn::LoadU(d32, ty0)), dv_v, v_off);
+    for (int k = 0; k < 3; ++k) {
+      const VD ns = hn::IfThenZeroElse(degenerate, hn::CopySign(hn::Sqrt(il2[k]), area2));
+      const VD qx = hn::Sub(uo, px[k]), qy = hn::Sub(vo, py[k]);
+      const VD field[kPerEdge] = {
+          hn::IfThenElse(degenerate, hn::Set(dd, -0.5),
+                         hn::Mul(hn::Mul(hn::Sub(hn::Mul(ex[k], qy), hn::Mul(ey[k], qx)), ns), inv_r_v)),
+          hn::Mul(hn::Mul(hn::Neg(ey[k]), ns), hn::Mul(du_v, inv_r_v)),
+          hn::Mul(hn::Mul(ex[k], ns), hn::Mul(dv_v, inv_r_v)),
+          hn::Mul(hn::MulAdd(qx, ex[k], hn::Mul(qy, ey[k])), il2[k]),
+          hn::Mul(hn::Mul(ex[k], il2[k]), du_v),
+          hn::Mul(hn::Mul(ey[k], il2[k]), dv_v),
+          hn::Mul(qx, inv_r_v),
+          hn::Mul(qy, inv_r_v),
+          hn::Mul(ex[k], inv_r_v),
+          hn::Mul(ey[k], inv_r_v)};
+      for (int q = 0; q < kPerEdge; ++q)
+        hn::StoreU(hn::DemoteTo(dfh, field[q]), dfh, sf.f.data() + (kPerEdge * k + q) * sf.stride + s);
+    }
   }
   SmallSource<D> ss{d, &sf, 0, cx.zero, cx.zero, q_x, q_y};
   const float* area = sf.f.data() + kArea * sf.stride;
@@ -307,10 +397,11 @@ void SoftForward(const RasterFace* faces, size_t count, const RasterConstants& c
            &f.idx[0], &f.idx[1], &f.idx[2]);
     }
   };
-  for (size_t j = n_small; j < count; ++j) {
-    const RasterFace& f = faces[order[j]];
+  for (size_t j = small_end; j < nf; ++j) {
+    RasterFace f;
+    if (!setup_face(faces, order[j], c, f)) continue;
     const int bw = f.x1 - f.x0 + 1;
-    const size_t box = area_of(f);
+    const size_t box = static_cast<size_t>(bw) * static_cast<size_t>(f.y1 - f.y0 + 1);
     // Within a run the lane's row is ⌊(p + ½)/bw⌋, exact in float for p < 2²¹.
     if (bw <= static_cast<int>(2 * N) && box < (size_t{1} << 20)) {
       const V bwv = hn::Set(d, static_cast<float>(bw)), inv_bw = hn::Set(d, 1.0f / static_cast<float>(bw));
@@ -506,9 +597,8 @@ const Kernels& kernels() {
 
 }  // namespace
 
-void soft_forward_simd(const RasterFace* faces, size_t count, const RasterConstants& c, double* log_t,
-                       SoftPairs& pairs) {
-  kernels().forward(faces, count, c, log_t, pairs);
+void soft_forward_simd(const FaceList& faces, const RasterConstants& c, double* log_t, SoftPairs& pairs) {
+  kernels().forward(faces, c, log_t, pairs);
 }
 
 void soft_finalize_simd(size_t n, const double* log_t, double* alpha) { kernels().finalize(n, log_t, alpha); }

@@ -3,6 +3,7 @@
 // the SIMD kernels (soft_rasterize_simd.cpp, compiled by Google Highway for several x86 instruction sets,
 // one of which is chosen at run time). Not part of the library's interface.
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,15 @@ struct RasterFace {
   int x0, x1, y0, y1;
 };
 
+// The faces to render: vertex indices a[j], b[j], c[j] (j < count) and the vertices' normalized image
+// coordinates u, v; a vertex at or behind the eye has in_front 0 and NaN coordinates.
+struct FaceList {
+  const int32_t *a, *b, *c;
+  size_t count;
+  const double *u, *v;
+  const char* in_front;
+};
+
 struct RasterConstants {
   int width, height;
   double r;          // cut-off radius, sqrt(cull_d2)
@@ -29,12 +39,14 @@ struct RasterConstants {
   double log_eps;    // log ε, a deep-inside face's log(1 − D)
 };
 
+// Fills `f` for face j of `faces`; false when a vertex is behind the eye or the widened box misses the image.
+bool setup_face(const FaceList& faces, size_t j, const RasterConstants& c, RasterFace& f);
+
 // Adds every face's terms to the per-pixel sums (width·height each), log_t += log(1 − D) = −softplus(x)
 // (log ε for deep pixels), and appends the kept pairs to `pairs` (growing its arrays as needed, `count`
 // updated). Float lanes: x, D and w carry float rounding (the bound: docs/conversion.md, "Speed, fourth
 // round"); the sums are double.
-void soft_forward_simd(const RasterFace* faces, size_t count, const RasterConstants& c, double* log_t,
-                       SoftPairs& pairs);
+void soft_forward_simd(const FaceList& faces, const RasterConstants& c, double* log_t, SoftPairs& pairs);
 
 // alpha = −expm1(log_t), 0 where log_t = 0 (n pixels).
 void soft_finalize_simd(size_t n, const double* log_t, double* alpha);
