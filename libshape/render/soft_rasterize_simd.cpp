@@ -91,13 +91,15 @@ HWY_INLINE bool Evaluate(const Context<D>& cx, const Src& src, hn::Mask<D> valid
     keep = hn::And(rest, hn::Or(inside, hn::Le(best, cx.cull)));
     if (!hn::AllFalse(d, keep)) {
       // log(1 − D) = −softplus(x) = −max(x, 0) − log(1 + e^−|x|). Kept pairs have |x| ≤ κ; the clamp only
-      // keeps the dropped lanes in Exp's range.
+      // keeps the dropped lanes in Exp's range. log(1 + e) rather than log1p(e): 1 + e rounds by at most
+      // 2^−24, an absolute error below 1.2e-7 in the sum, the size of x's own rounding, without log1p's
+      // division.
       const V xa = hn::Min(hn::Mul(best, cx.kappa), cx.x_max);
       const V e = hn::Exp(d, hn::Neg(xa));
-      const V sp = hn::Add(hn::IfThenElseZero(inside, xa), hn::Log1p(d, e));
-      delta = hn::Neg(sp);
+      const V one_e = hn::Add(cx.one, e);
+      delta = hn::Neg(hn::Add(hn::IfThenElseZero(inside, xa), hn::Log(d, one_e)));
       // D·δ = sigmoid(±|x|)·δ: 1/(1 + e) inside, −e/(1 + e) outside.
-      Dsig = hn::Div(hn::IfThenElse(inside, cx.one, hn::Neg(e)), hn::Add(cx.one, e));
+      Dsig = hn::Div(hn::IfThenElse(inside, cx.one, hn::Neg(e)), one_e);
     }
   }
   out.touched = MaskBits(d, hn::Or(deep, keep));
