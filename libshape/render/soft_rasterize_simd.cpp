@@ -44,10 +44,11 @@ struct Context {
   size_t n;
 };
 
-// Per kept lane: log(1 − D) (delta), D·δ (signed) and the nearest edge, for the lane loop.
+// One vector's results: per kept lane log(1 − D) (delta), D·δ (signed) and the nearest edge (0, 1, 2).
+template <class D>
 struct LaneResults {
-  alignas(64) float delta[HWY_LANES(float)], D[HWY_LANES(float)], edge[HWY_LANES(float)];
-  uint64_t touched, kept;  // bit masks: lanes whose pixel sum changes; lanes that are a pair
+  hn::Vec<D> delta, Dsig, edge;
+  hn::Mask<D> touched, keep;  // lanes whose pixel sum changes (kept or deep); lanes that are a pair
 };
 
 template <class D, class M>
@@ -62,7 +63,7 @@ HWY_INLINE uint64_t MaskBits(D d, M m) {
 // Evaluates one vector of (pixel, face) lanes. `src` gives, per edge k, s_k, the unclamped t_k, q_k and e_k
 // (all in units of r but t); `valid` the lanes that hold a pixel. False when no lane's pixel changes.
 template <class D, class Src>
-HWY_INLINE bool Evaluate(const Context<D>& cx, const Src& src, hn::Mask<D> valid, LaneResults& out) {
+HWY_INLINE bool Evaluate(const Context<D>& cx, const Src& src, hn::Mask<D> valid, LaneResults<D>& out) {
   using V = hn::Vec<D>;
   const D d = cx.d;
   const V s0 = src.s(0), s1 = src.s(1), s2 = src.s(2);
@@ -102,33 +103,67 @@ HWY_INLINE bool Evaluate(const Context<D>& cx, const Src& src, hn::Mask<D> valid
       Dsig = hn::Div(hn::IfThenElse(inside, cx.one, hn::Neg(e)), one_e);
     }
   }
-  out.touched = MaskBits(d, hn::Or(deep, keep));
-  if (out.touched == 0) return false;
-  out.kept = MaskBits(d, keep);
-  hn::Store(delta, d, out.delta);
-  hn::Store(Dsig, d, out.D);
-  hn::Store(bk, d, out.edge);
+  out.touched = hn::Or(deep, keep);
+  if (hn::AllFalse(d, out.touched)) return false;
+  out.keep = keep, out.delta = delta, out.Dsig = Dsig, out.edge = bk;
   return true;
 }
 
-// Adds lane `lane`'s term to its pixel (log ε, in double, for a deep one) and, if kept, appends its pair
-// (edge from idx[k] to idx[k + 1]).
-template <class D>
-HWY_INLINE void Emit(Context<D>& cx, const LaneResults& r, int lane, size_t pixel, const int32_t* idx0,
-                     const int32_t* idx1, const int32_t* idx2) {
-  if (!((r.kept >> lane) & 1)) {
-    cx.log_t[pixel] += cx.log_eps;
-    return;
-  }
-  cx.log_t[pixel] += r.delta[lane];
-  const int k = static_cast<int>(r.edge[lane]);
-  const int32_t* idx[4] = {idx0, idx1, idx2, idx0};
+// Appends the kept lanes' pairs (pixel, the nearest edge's endpoints idx_k, idx_{k+1}, w = D·δ/σ in double),
+// with AVX-512 by compressing stores (the pair arrays have a vector's slack), then adds each touched lane's term to its
+// pixel (log ε, in double, for a deep one) one lane at a time, since lanes may share a pixel.
+template <class D, class VI = hn::Vec<hn::RebindToSigned<D>>>
+HWY_INLINE void Commit(Context<D>& cx, const LaneResults<D>& r, VI pixel, VI idx0, VI idx1, VI idx2) {
+  const D d = cx.d;
+  const hn::RebindToSigned<D> di;
   SoftPairs& p = *cx.pairs;
-  p.pixel[cx.n] = static_cast<int>(pixel);
-  p.a[cx.n] = *idx[k];
-  p.b[cx.n] = *idx[k + 1];
-  p.w[cx.n] = r.D[lane] * cx.inv_sigma;
-  ++cx.n;
+  if (!hn::AllFalse(d, r.keep)) {
+    const auto e1 = hn::RebindMask(di, hn::Eq(r.edge, cx.one)), e2 = hn::RebindMask(di, hn::Gt(r.edge, cx.one));
+    const VI a = hn::IfThenElse(e1, idx1, hn::IfThenElse(e2, idx2, idx0));
+    const VI b = hn::IfThenElse(e1, idx2, hn::IfThenElse(e2, idx0, idx1));
+    size_t n = cx.n;
+#if HWY_TARGET <= HWY_AVX3
+    const auto keep = hn::RebindMask(di, r.keep);
+    hn::CompressStore(pixel, keep, di, p.pixel.data() + n);
+    hn::CompressStore(a, keep, di, p.a.data() + n);
+    const size_t kept = hn::CompressStore(b, keep, di, p.b.data() + n);
+    // w in double, a half vector at a time.
+    const hn::Half<D> dh;
+    const hn::Rebind<double, decltype(dh)> dd;
+    const auto inv_sigma = hn::Set(dd, cx.inv_sigma), zero = hn::Zero(dd);
+    const auto k01 = hn::IfThenElseZero(r.keep, cx.one);
+    const size_t lo = hn::CompressStore(hn::Mul(hn::PromoteTo(dd, hn::LowerHalf(dh, r.Dsig)), inv_sigma),
+                                        hn::Gt(hn::PromoteTo(dd, hn::LowerHalf(dh, k01)), zero), dd, p.w.data() + n);
+    hn::CompressStore(hn::Mul(hn::PromoteTo(dd, hn::UpperHalf(dh, r.Dsig)), inv_sigma),
+                      hn::Gt(hn::PromoteTo(dd, hn::UpperHalf(dh, k01)), zero), dd, p.w.data() + n + lo);
+    n += kept;
+#else
+    // Without AVX-512's compressing stores a lane at a time (the emulated compress measured slower).
+    alignas(64) int32_t tp[HWY_LANES(float)], ta[HWY_LANES(float)], tb[HWY_LANES(float)];
+    alignas(64) float tw[HWY_LANES(float)];
+    hn::Store(pixel, di, tp);
+    hn::Store(a, di, ta);
+    hn::Store(b, di, tb);
+    hn::Store(r.Dsig, d, tw);
+    int* pp = p.pixel.data();
+    int *pa = p.a.data(), *pb = p.b.data();
+    double* pw = p.w.data();
+    for (uint64_t l = MaskBits(d, r.keep); l != 0; l &= l - 1, ++n) {
+      const int lane = __builtin_ctzll(l);
+      pp[n] = tp[lane], pa[n] = ta[lane], pb[n] = tb[lane], pw[n] = tw[lane] * cx.inv_sigma;
+    }
+#endif
+    cx.n = n;
+  }
+  alignas(64) int32_t px[HWY_LANES(float)];
+  alignas(64) float delta[HWY_LANES(float)];
+  hn::Store(pixel, di, px);
+  hn::Store(r.delta, d, delta);
+  const uint64_t kept = MaskBits(d, r.keep);
+  for (uint64_t l = MaskBits(d, r.touched); l != 0; l &= l - 1) {
+    const int lane = __builtin_ctzll(l);
+    cx.log_t[px[lane]] += (kept >> lane) & 1 ? static_cast<double>(delta[lane]) : cx.log_eps;
+  }
 }
 
 // Small boxes, one face per lane (structure of arrays, faces in the order of increasing box area, padded
@@ -223,7 +258,7 @@ void SoftForward(const FaceList& faces, const RasterConstants& c, double* log_t,
   cx.n = pairs.count;
   const V q_x = hn::Set(d, static_cast<float>(du * inv_r)), q_y = hn::Set(d, static_cast<float>(dv * inv_r));
   const V iota = hn::Iota(d, 0.0f), half = hn::Set(d, 0.5f);
-  LaneResults res;
+  LaneResults<D> res;
   thread_local std::vector<int32_t> box;  // per face: x0, y0, x1, y1 (x1 < x0: no box)
   thread_local std::vector<uint32_t> order;
   thread_local std::vector<RasterFace> large;
@@ -359,7 +394,6 @@ void SoftForward(const FaceList& faces, const RasterConstants& c, double* log_t,
   const int32_t* idx1 = sf.i.data() + kIdx1 * sf.stride;
   const int32_t* idx2 = sf.i.data() + kIdx2 * sf.stride;
   const V Wf = hn::Set(d, static_cast<float>(W));
-  alignas(64) int32_t lane_pixel[HWY_LANES(float)];
   for (size_t g = 0; g < n_small; g += N) {
     ss.at = g;
     const V a = hn::LoadU(d, area + g), bw = hn::LoadU(d, sf.f.data() + kBw * sf.stride + g),
@@ -372,32 +406,22 @@ void SoftForward(const FaceList& faces, const RasterConstants& c, double* log_t,
       ss.dy = hn::Floor(hn::Mul(hn::Add(M, half), inv_bw));
       ss.dx = hn::NegMulAdd(ss.dy, bw, M);
       if (!Evaluate(cx, ss, hn::Lt(M, a), res)) continue;
-      hn::Store(hn::Add(p0, hn::ConvertTo(di, hn::MulAdd(ss.dy, Wf, ss.dx))), di, lane_pixel);
-      for (uint64_t l = res.touched; l != 0; l &= l - 1) {
-        const int lane = __builtin_ctzll(l);
-        const size_t j = g + static_cast<size_t>(lane);
-        Emit(cx, res, lane, static_cast<size_t>(lane_pixel[lane]), idx0 + j, idx1 + j, idx2 + j);
-      }
+      Commit(cx, res, hn::Add(p0, hn::ConvertTo(di, hn::MulAdd(ss.dy, Wf, ss.dx))), hn::LoadU(di, idx0 + g),
+             hn::LoadU(di, idx1 + g), hn::LoadU(di, idx2 + g));
     }
   }
 
   // Larger boxes, a face at a time: boxes at most 2N pixels wide as one run of bw·bh pixels (several rows
   // per vector), wider boxes a row at a time; the origin moves with the run's row or the row's chunk.
   ChunkSource<D> cs{d, nullptr, cx.zero, cx.zero, q_x, q_y};
-  alignas(64) int32_t t_dx[HWY_LANES(float)], t_dy[HWY_LANES(float)];
   const auto chunk = [&](const RasterFace& f, int xo, int yo, hn::Mask<D> valid) HWY_ATTR {
     EdgeForms e;
     edge_forms(f, du * xo + (1.0 / W - 1.0), 1.0 + dv * yo - 1.0 / H, du, dv, inv_r, e);
     cs.e = &e;
     if (!Evaluate(cx, cs, valid, res)) return;
-    hn::Store(hn::ConvertTo(di, cs.dx), di, t_dx);
-    hn::Store(hn::ConvertTo(di, cs.dy), di, t_dy);
-    const size_t origin = static_cast<size_t>(yo) * W + static_cast<size_t>(xo);
-    for (uint64_t l = res.touched; l != 0; l &= l - 1) {
-      const int lane = __builtin_ctzll(l);
-      Emit(cx, res, lane, origin + static_cast<size_t>(t_dy[lane]) * W + static_cast<size_t>(t_dx[lane]),
-           &f.idx[0], &f.idx[1], &f.idx[2]);
-    }
+    // The lane's pixel: dy·W + dx is exact in float (dy < 2N rows, W ≤ 2²⁴/2N).
+    const auto pixel = hn::Add(hn::Set(di, yo * W + xo), hn::ConvertTo(di, hn::MulAdd(cs.dy, Wf, cs.dx)));
+    Commit(cx, res, pixel, hn::Set(di, f.idx[0]), hn::Set(di, f.idx[1]), hn::Set(di, f.idx[2]));
   };
   for (size_t j = small_end; j < nf; ++j) {
     RasterFace f;
