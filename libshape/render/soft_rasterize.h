@@ -13,10 +13,13 @@
 // pair; so the cost follows the pixels near the projected edges rather than pixels × faces. The backward
 // pass is the exact gradient of this clamped forward pass.
 //
-// The SIMD path (the default) computes each face's edge equations once and evaluates a row's pixels a vector
-// at a time in double precision; the nearest-edge distance is the minimum over the three segments, the same
-// distance as the reference's case split; faces whose box holds at most 8 pixels take the scalar loop.
-// The instruction set is chosen at run time, so one binary runs on any x86-64.
+// The SIMD path (the default) sets up the faces a vector at a time and evaluates the pairs in float lanes,
+// lengths in units of the cut-off radius, each lane's values affine in its pixel offset from an origin taken
+// in double: faces with small boxes one face per lane (sorted by box area), larger ones a run of pixels per
+// vector. The nearest-edge distance is the minimum over the three segments, the same distance as the
+// reference's case split. Its error against the reference is float rounding (bound and measured figures:
+// docs/conversion.md, "Speed, fourth round"). The instruction set is chosen at run time, so one binary runs
+// on any x86-64.
 #include <string>
 #include <vector>
 
@@ -26,11 +29,11 @@
 
 namespace shape {
 
-// Which implementation of the forward pass runs. Both give the same silhouette and pairs up to rounding
-// (tests/test_soft_rasterize.cpp: |ΔA| < 1e-9) and share the backward pass.
+// Which implementation runs. Both give the same silhouette and pairs up to float rounding
+// (tests/test_soft_rasterize.cpp: |ΔA| ≤ 1e-5, gradients within 2e-5 relative) and the same backward formula.
 enum class SoftRasterPath {
-  Simd,    // several pixels of a row at a time (Google Highway, the best instruction set this CPU has)
-  Scalar,  // one pixel at a time: the slow, obviously correct reference
+  Simd,    // float lanes, many pairs at a time (Google Highway, the best instruction set this CPU has)
+  Scalar,  // one pixel at a time in double, forward and backward: the slow, obviously correct reference
 };
 
 struct SoftRasterSettings {
