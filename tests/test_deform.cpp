@@ -219,7 +219,9 @@ TEST(DeformObjective, GradientMatchesFiniteDifferences) {
   shape::DeformObjective obj(B, BF, S, TF, shape::sphere_cameras(3, 2.732, 15.0), w, {});
   Eigen::MatrixXd g;
   EXPECT_THROW(obj.evaluate(T, {0}, g), shape::Error);  // before set_stage
-  obj.set_stage(32, 2e-3, 1e-4);
+  // The double-precision reference rasterizer: the float SIMD path's rounding would swamp differences at
+  // this step (its own gradient is checked on every path in tests/test_soft_rasterize.cpp).
+  obj.set_stage(32, 2e-3, 1e-4, shape::SoftRasterPath::Scalar);
   const std::vector<int> views = {2, 0, 1, 0};
   const shape::DeformLoss L = obj.evaluate(T, views, g);
   EXPECT_GT(L.iou, 0.01);

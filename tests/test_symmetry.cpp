@@ -232,8 +232,11 @@ TEST(DeformObjective, HalfTheViewsGiveTheFullLossAndGradientOnASymmetricMesh) {
       EXPECT_EQ(lh.laplacian, lf.laplacian);
       EXPECT_EQ(lh.surface, lf.surface);
       if (grid == 4) {
-        EXPECT_LT(dl, 1e-9) << res;
-        EXPECT_LT(dg, 1e-7) << res;
+        // Exact in exact arithmetic; the float SIMD rasterizer's rounding (≈ 1e-6 of a pair's x,
+        // docs/conversion.md "Speed, fourth round") differs between a view and its mirror image (measured
+        // up to 3.8e-9 and 4.6e-7; the double-precision rasterizer's were below 1e-9 and 1e-7).
+        EXPECT_LT(dl, 1e-7) << res;
+        EXPECT_LT(dg, 1e-5) << res;
       } else {
         EXPECT_LT(dl, 1e-3) << res;
         EXPECT_LT(dg, 2e-2) << res;
@@ -255,7 +258,9 @@ TEST(DeformObjective, SymmetrizedGradientMatchesFiniteDifferences) {
   const shape::DeformObjectiveWeights w{0.05, 0.01, 0.5, 0.01};
   shape::DeformObjective obj(B, BF, T, TF, cams, w, {});
   obj.set_mirror_partners(shape::mirror_camera_partners(cams));
-  obj.set_stage(32, 2e-3, 1e-4);
+  // The double-precision reference rasterizer: the float SIMD path's rounding would swamp differences at
+  // this step (its own gradient is checked on every path in tests/test_soft_rasterize.cpp).
+  obj.set_stage(32, 2e-3, 1e-4, shape::SoftRasterPath::Scalar);
   Eigen::MatrixXd V0 = T * 0.4;
   V0.col(2) *= 1.5;
   shape::VertexParametrization par(V0, mm.vertex);
@@ -339,7 +344,11 @@ TEST(DeformToTemplate, SymmetricConversionIsExactlyMirrorSymmetric) {
 // `--no-symmetry` gives what the converter gave before symmetric conversion existed: the vertex sum of a
 // short conversion of the lopsided box as shapekit 6809297 (main before this change) wrote it (with the
 // orientation barrier and repair, which came later, turned off), and the option recorded in the sidecar
-// either way.
+// either way. The sum is that of the float SIMD rasterizer (issue 17, fourth round), bit-identical on AVX2
+// and AVX-512 (CPUs without FMA round differently); with 6809297's double-precision rasterizer it was
+// (36.095401354613266, −1.7560646734522156, −122.84543821404554), the same run's train IoU 0.8556 against
+// 0.8573 now: the float rounding moves the vertices along the surface, where the silhouettes do not hold
+// them, not the fit.
 TEST(DeformCli, NoSymmetryGivesTheOldResultAndTheSettingIsRecorded) {
   shape::test::TempDir dir("symmetry");
   Eigen::MatrixXd B;
@@ -359,7 +368,7 @@ TEST(DeformCli, NoSymmetryGivesTheOldResultAndTheSettingIsRecorded) {
   shape::read_mesh(dir / "off" / "box.obj", V, F);
   std::cout.precision(17);
   std::cout << "--no-symmetry vertex sum: " << V.colwise().sum() << "\n";
-  const Eigen::RowVector3d expected(36.095401354613266, -1.7560646734522156, -122.84543821404554);
+  const Eigen::RowVector3d expected(22.921109583095948, -5.3107760026785353, -116.61439850074731);
   EXPECT_LT((V.colwise().sum() - expected).norm(), 1e-6 * V.cwiseAbs().sum());
   const auto read_json = [](const std::filesystem::path& p) {
     std::ifstream in(p);

@@ -64,7 +64,7 @@ void DeformObjective::set_orientation_weight(double w) {
   w_.orientation = w;
 }
 
-void DeformObjective::set_stage(int resolution, double sigma, double cull_eps) {
+void DeformObjective::set_stage(int resolution, double sigma, double cull_eps, SoftRasterPath path) {
   if (resolution < 1 || !(sigma > 0) || !(cull_eps > 0 && cull_eps < 0.5))
     throw Error("deform objective: bad stage (resolution " + std::to_string(resolution) + ", sigma " +
                 std::to_string(sigma) + ")");
@@ -77,7 +77,7 @@ void DeformObjective::set_stage(int resolution, double sigma, double cull_eps) {
   for (size_t v = 0; v < partner_.size(); ++v)
     if (partner_[v] >= 0 && partner_[v] != static_cast<int>(v))
       mirror_targets_[v] = flip_left_right(targets_[partner_[v]], resolution);
-  raster_ = SoftRasterSettings{resolution, resolution, sigma, cull_eps};
+  raster_ = SoftRasterSettings{resolution, resolution, sigma, cull_eps, path};
 }
 
 void DeformObjective::set_mirror_partners(std::vector<int> partner) {

@@ -47,10 +47,11 @@ class DeformObjective {
                   const Eigen::MatrixXi& templF, std::vector<Camera> cameras,
                   const DeformObjectiveWeights& weights, const std::vector<bool>& surface_faces);
 
-  // Renders the CAD's hard silhouette in every view at resolution² and sets the soft rasterizer's σ and
-  // culling ε for the following evaluate() calls. Throws shape::Error when resolution < 1, sigma ≤ 0 or
-  // cull_eps is outside (0, 0.5).
-  void set_stage(int resolution, double sigma, double cull_eps);
+  // Renders the CAD's hard silhouette in every view at resolution² and sets the soft rasterizer's σ,
+  // culling ε and path (render/soft_rasterize.h; tests take finite differences of the objective on the
+  // double-precision Scalar reference) for the following evaluate() calls. Throws shape::Error when
+  // resolution < 1, sigma ≤ 0 or cull_eps is outside (0, 0.5).
+  void set_stage(int resolution, double sigma, double cull_eps, SoftRasterPath path = SoftRasterPath::Simd);
 
   // E and its gradient dE/dV (n×3, overwritten) for the vertices V (n×3) seen from the cameras `views`
   // (indices, repeats allowed; the IoU term is their mean). Throws shape::Error before set_stage(), when V

@@ -234,6 +234,12 @@ struct ChunkSource {
 // the lanes' offsets from the box's corner, hence the float rounding.
 constexpr int kSmallArea = 64, kSmallSide = 16;
 
+// The lanes' work is laid out in blocks of kBlock lanes whatever the vector width (AVX-512's 16 floats, two
+// AVX2 vectors, four SSE ones): each lane's origin and the order of the sums into a pixel do not depend on
+// the instruction set, so the targets with FMA (AVX2, AVX-512) give bit-identical results.
+constexpr size_t kBlock = 16;
+static_assert(kBlock % HWY_LANES(float) == 0, "a block is a whole number of vectors");
+
 void SoftForward(const FaceList& faces, const RasterConstants& c, double* log_t, SoftPairs& pairs) {
   using D = hn::ScalableTag<float>;
   using V = hn::Vec<D>;
@@ -330,7 +336,7 @@ void SoftForward(const FaceList& faces, const RasterConstants& c, double* log_t,
 
   // The small faces' per-edge forms at their box's corner, a vector of faces at a time, into the
   // structure of arrays (padding: area 0, no lane valid).
-  sf.stride = (n_small + N - 1) / N * N;
+  sf.stride = (n_small + kBlock - 1) / kBlock * kBlock;
   sf.f.resize(kFloatFields * sf.stride);
   sf.i.resize(kIntFields * sf.stride);
   std::fill(sf.f.begin() + kArea * sf.stride + n_small, sf.f.begin() + (kArea + 1) * sf.stride, 0.0f);
@@ -394,20 +400,20 @@ void SoftForward(const FaceList& faces, const RasterConstants& c, double* log_t,
   const int32_t* idx1 = sf.i.data() + kIdx1 * sf.stride;
   const int32_t* idx2 = sf.i.data() + kIdx2 * sf.stride;
   const V Wf = hn::Set(d, static_cast<float>(W));
-  for (size_t g = 0; g < n_small; g += N) {
-    ss.at = g;
-    const V a = hn::LoadU(d, area + g), bw = hn::LoadU(d, sf.f.data() + kBw * sf.stride + g),
-            inv_bw = hn::LoadU(d, sf.f.data() + kInvBw * sf.stride + g);
-    const auto p0 = hn::LoadU(di, pix0 + g);
-    const int slots = static_cast<int>(area[std::min(g + N, n_small) - 1]);  // the group's largest
+  for (size_t g = 0; g < n_small; g += kBlock) {
+    const int slots = static_cast<int>(area[std::min(g + kBlock, n_small) - 1]);  // the block's largest
     for (int m = 0; m < slots; ++m) {
       const V M = hn::Set(d, static_cast<float>(m));
-      // The row ⌊(m + ½)/bw⌋, exact in float for these small m.
-      ss.dy = hn::Floor(hn::Mul(hn::Add(M, half), inv_bw));
-      ss.dx = hn::NegMulAdd(ss.dy, bw, M);
-      if (!Evaluate(cx, ss, hn::Lt(M, a), res)) continue;
-      Commit(cx, res, hn::Add(p0, hn::ConvertTo(di, hn::MulAdd(ss.dy, Wf, ss.dx))), hn::LoadU(di, idx0 + g),
-             hn::LoadU(di, idx1 + g), hn::LoadU(di, idx2 + g));
+      for (size_t at = g; at < g + kBlock; at += N) {
+        ss.at = at;
+        const V bw = hn::LoadU(d, sf.f.data() + kBw * sf.stride + at);
+        // The row ⌊(m + ½)/bw⌋, exact in float for these small m.
+        ss.dy = hn::Floor(hn::Mul(hn::Add(M, half), hn::LoadU(d, sf.f.data() + kInvBw * sf.stride + at)));
+        ss.dx = hn::NegMulAdd(ss.dy, bw, M);
+        if (!Evaluate(cx, ss, hn::Lt(M, hn::LoadU(d, area + at)), res)) continue;
+        Commit(cx, res, hn::Add(hn::LoadU(di, pix0 + at), hn::ConvertTo(di, hn::MulAdd(ss.dy, Wf, ss.dx))),
+               hn::LoadU(di, idx0 + at), hn::LoadU(di, idx1 + at), hn::LoadU(di, idx2 + at));
+      }
     }
   }
 
@@ -429,22 +435,27 @@ void SoftForward(const FaceList& faces, const RasterConstants& c, double* log_t,
     const int bw = f.x1 - f.x0 + 1;
     const size_t box = static_cast<size_t>(bw) * static_cast<size_t>(f.y1 - f.y0 + 1);
     // Within a run the lane's row is ⌊(p + ½)/bw⌋, exact in float for p < 2²¹.
-    if (bw <= static_cast<int>(2 * N) && box < (size_t{1} << 20)) {
+    if (bw <= static_cast<int>(2 * kBlock) && box < (size_t{1} << 20)) {
       const V bwv = hn::Set(d, static_cast<float>(bw)), inv_bw = hn::Set(d, 1.0f / static_cast<float>(bw));
       const V boxv = hn::Set(d, static_cast<float>(box));
-      for (int p = 0; p < static_cast<int>(box); p += static_cast<int>(N)) {
-        const int row = p / bw;
-        const V P = hn::Add(iota, hn::Set(d, static_cast<float>(p)));
-        const V y_abs = hn::Floor(hn::Mul(hn::Add(P, half), inv_bw));
-        cs.dx = hn::NegMulAdd(y_abs, bwv, P);
-        cs.dy = hn::Sub(y_abs, hn::Set(d, static_cast<float>(row)));
-        chunk(f, f.x0, f.y0 + row, hn::Lt(P, boxv));
+      for (size_t p = 0; p < box; p += kBlock) {
+        const int row = static_cast<int>(p) / bw;
+        for (size_t q = p; q < std::min(p + kBlock, box); q += N) {
+          const V P = hn::Add(iota, hn::Set(d, static_cast<float>(q)));
+          const V y_abs = hn::Floor(hn::Mul(hn::Add(P, half), inv_bw));
+          cs.dx = hn::NegMulAdd(y_abs, bwv, P);
+          cs.dy = hn::Sub(y_abs, hn::Set(d, static_cast<float>(row)));
+          chunk(f, f.x0, f.y0 + row, hn::Lt(P, boxv));
+        }
       }
     } else {
-      cs.dx = iota, cs.dy = cx.zero;
+      cs.dy = cx.zero;
       for (int y = f.y0; y <= f.y1; ++y)
-        for (int x = f.x0; x <= f.x1; x += static_cast<int>(N))
-          chunk(f, x, y, hn::FirstN(d, static_cast<size_t>(f.x1 - x + 1)));
+        for (int x = f.x0; x <= f.x1; x += kBlock)
+          for (int sub = 0; sub < static_cast<int>(kBlock) && x + sub <= f.x1; sub += static_cast<int>(N)) {
+            cs.dx = hn::Add(iota, hn::Set(d, static_cast<float>(sub)));
+            chunk(f, x, y, hn::FirstN(d, static_cast<size_t>(f.x1 - x - sub + 1)));
+          }
     }
   }
   pairs.count = cx.n;
@@ -526,18 +537,24 @@ void Backward(const SoftPairs& q, int W, int H, const double* u_of, const double
 }
 
 void IouSums(size_t n, const double* alpha, const double* target, double& inter, double& uni) {
+  // Partial sums by index modulo kBlock, added in a fixed order: the same result on every target.
   const hn::ScalableTag<double> d;
-  const size_t N = hn::Lanes(d);
-  auto vi = hn::Zero(d), vu = hn::Zero(d);
+  using V = hn::Vec<decltype(d)>;
+  const size_t N = hn::Lanes(d), subs = kBlock / N;
+  V vi[kBlock], vu[kBlock];
+  for (size_t s = 0; s < subs; ++s) vi[s] = vu[s] = hn::Zero(d);
   size_t i = 0;
-  for (; i + N <= n; i += N) {
-    const auto a = hn::LoadU(d, alpha + i), t = hn::LoadU(d, target + i);
-    const auto at = hn::Mul(a, t);
-    vi = hn::Add(vi, at);
-    vu = hn::Add(vu, hn::Sub(hn::Add(a, t), at));
-  }
-  inter = hn::GetLane(hn::SumOfLanes(d, vi));
-  uni = hn::GetLane(hn::SumOfLanes(d, vu));
+  for (; i + kBlock <= n; i += kBlock)
+    for (size_t s = 0; s < subs; ++s) {
+      const V a = hn::LoadU(d, alpha + i + s * N), t = hn::LoadU(d, target + i + s * N);
+      const V at = hn::Mul(a, t);
+      vi[s] = hn::Add(vi[s], at);
+      vu[s] = hn::Add(vu[s], hn::Sub(hn::Add(a, t), at));
+    }
+  alignas(64) double pi[kBlock], pu[kBlock];
+  for (size_t s = 0; s < subs; ++s) hn::Store(vi[s], d, pi + s * N), hn::Store(vu[s], d, pu + s * N);
+  inter = 0, uni = 0;
+  for (size_t k = 0; k < kBlock; ++k) inter += pi[k], uni += pu[k];
   for (; i < n; ++i) {
     inter += alpha[i] * target[i];
     uni += alpha[i] + target[i] - alpha[i] * target[i];
