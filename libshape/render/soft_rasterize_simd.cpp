@@ -399,7 +399,11 @@ void SoftForward(const FaceList& faces, const RasterConstants& c, double* log_t,
   const int32_t* idx0 = sf.i.data() + kIdx0 * sf.stride;
   const int32_t* idx1 = sf.i.data() + kIdx1 * sf.stride;
   const int32_t* idx2 = sf.i.data() + kIdx2 * sf.stride;
-  const V Wf = hn::Set(d, static_cast<float>(W));
+  const auto Wi = hn::Set(di, W);
+  // A lane's pixel index from its offsets, in int32 (dy·W need not be exact in float).
+  const auto lane_pixel = [&](hn::Vec<hn::RebindToSigned<D>> origin, V dy, V dx) HWY_ATTR {
+    return hn::Add(origin, hn::Add(hn::Mul(hn::ConvertTo(di, dy), Wi), hn::ConvertTo(di, dx)));
+  };
   for (size_t g = 0; g < n_small; g += kBlock) {
     const int slots = static_cast<int>(area[std::min(g + kBlock, n_small) - 1]);  // the block's largest
     for (int m = 0; m < slots; ++m) {
@@ -411,7 +415,7 @@ void SoftForward(const FaceList& faces, const RasterConstants& c, double* log_t,
         ss.dy = hn::Floor(hn::Mul(hn::Add(M, half), hn::LoadU(d, sf.f.data() + kInvBw * sf.stride + at)));
         ss.dx = hn::NegMulAdd(ss.dy, bw, M);
         if (!Evaluate(cx, ss, hn::Lt(M, hn::LoadU(d, area + at)), res)) continue;
-        Commit(cx, res, hn::Add(hn::LoadU(di, pix0 + at), hn::ConvertTo(di, hn::MulAdd(ss.dy, Wf, ss.dx))),
+        Commit(cx, res, lane_pixel(hn::LoadU(di, pix0 + at), ss.dy, ss.dx),
                hn::LoadU(di, idx0 + at), hn::LoadU(di, idx1 + at), hn::LoadU(di, idx2 + at));
       }
     }
@@ -425,9 +429,7 @@ void SoftForward(const FaceList& faces, const RasterConstants& c, double* log_t,
     edge_forms(f, du * xo + (1.0 / W - 1.0), 1.0 + dv * yo - 1.0 / H, du, dv, inv_r, e);
     cs.e = &e;
     if (!Evaluate(cx, cs, valid, res)) return;
-    // The lane's pixel: dy·W + dx is exact in float (dy < 2N rows, W ≤ 2²⁴/2N).
-    const auto pixel = hn::Add(hn::Set(di, yo * W + xo), hn::ConvertTo(di, hn::MulAdd(cs.dy, Wf, cs.dx)));
-    Commit(cx, res, pixel, hn::Set(di, f.idx[0]), hn::Set(di, f.idx[1]), hn::Set(di, f.idx[2]));
+    Commit(cx, res, lane_pixel(hn::Set(di, yo * W + xo), cs.dy, cs.dx), hn::Set(di, f.idx[0]), hn::Set(di, f.idx[1]), hn::Set(di, f.idx[2]));
   };
   for (size_t j = small_end; j < nf; ++j) {
     RasterFace f;
