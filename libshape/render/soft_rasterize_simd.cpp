@@ -24,162 +24,539 @@ namespace shape::detail {
 namespace HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 
-void SoftForward(const std::vector<RasterFace>& faces, const RasterConstants& c, double* log_t, double* prod,
-                 SoftPairs& pairs) {
-  const hn::ScalableTag<double> d;
-  using V = decltype(hn::Zero(d));
-  const int N = static_cast<int>(hn::Lanes(d));
-  const int W = c.width;
-  const size_t npix = static_cast<size_t>(W) * static_cast<size_t>(c.height);
-  const V zero = hn::Zero(d), one = hn::Set(d, 1.0), neg_r = hn::Set(d, -c.r), pos_r = hn::Set(d, c.r);
-  const V cull_d2 = hn::Set(d, c.cull_d2), inv_sigma = hn::Set(d, c.inv_sigma),
-          log_eps = hn::Set(d, c.log_eps);
-  const V big = hn::Set(d, 1e300);
-  const V du = hn::Set(d, 2.0 / W), u_off = hn::Set(d, 1.0 / W - 1.0);
-  size_t n = pairs.count;
-  alignas(64) double tmp_t[HWY_LANES(double)], tmp_p[HWY_LANES(double)], tmp_k[HWY_LANES(double)],
-      tmp_w[HWY_LANES(double)];
+// The float kernels. Lengths are in units of the cut-off radius r, so a kept pair has d ≤ 1 whatever σ
+// (float neither under- nor overflows) and x = d²·κ with κ = r²/σ. Every lane is one pixel of one face;
+// its per-edge values (s_k, the signed distance to edge line k; t_k, the position of the foot along the
+// segment; q_k, the pixel minus p_k) are affine in the lane's pixel offset (dx, dy) from an origin whose
+// values were taken in double, so the float rounding scales with those offsets (at most 2N pixels), not
+// with the face or the image.
 
-  for (const RasterFace& f : faces) {
-    // Along a row every per-edge quantity is affine in u: s_k = sa_k u + sc_k, t_k = ta_k u + tc_k.
-    double sa[3], ta[3];
-    for (int k = 0; k < 3; ++k) sa[k] = -f.ey[k] * f.nscale[k], ta[k] = f.ex[k] * f.inv_len2[k];
-    const size_t row_len = static_cast<size_t>(f.x1 - f.x0 + 1);
-    for (int y = f.y0; y <= f.y1; ++y) {
-      if (n + row_len + static_cast<size_t>(N) > pairs.pixel.size())
-        reserve_pairs(pairs, n + row_len + static_cast<size_t>(N));
-      const double v = 1.0 - (2.0 * y + 1.0) / c.height;
-      V s_a[3], s_c[3], t_a[3], t_c[3], ex[3], ey[3], px[3], qy[3];
-      for (int k = 0; k < 3; ++k) {
-        const double dy = v - f.py[k];
-        s_a[k] = hn::Set(d, sa[k]);
-        s_c[k] = hn::Set(d, (f.ex[k] * dy + f.ey[k] * f.px[k]) * f.nscale[k]);
-        t_a[k] = hn::Set(d, ta[k]);
-        t_c[k] = hn::Set(d, (dy * f.ey[k] - f.px[k] * f.ex[k]) * f.inv_len2[k]);
-        ex[k] = hn::Set(d, f.ex[k]);
-        ey[k] = hn::Set(d, f.ey[k]);
-        px[k] = hn::Set(d, f.px[k]);
-        qy[k] = hn::Set(d, dy);
-      }
-      const size_t row = static_cast<size_t>(y) * static_cast<size_t>(W);
-      for (int x = f.x0; x <= f.x1; x += N) {
-        const auto valid = hn::FirstN(d, static_cast<size_t>(f.x1 - x + 1));
-        const V u = hn::MulAdd(hn::Iota(d, static_cast<double>(x)), du, u_off);
-        const V s0 = hn::MulAdd(s_a[0], u, s_c[0]), s1 = hn::MulAdd(s_a[1], u, s_c[1]),
-                s2 = hn::MulAdd(s_a[2], u, s_c[2]);
-        // The face lies in the half-plane s_k ≥ 0: a pixel with s_k < −r is farther than r.
-        const auto far = hn::Or(hn::Or(hn::Lt(s0, neg_r), hn::Lt(s1, neg_r)), hn::Lt(s2, neg_r));
-        const auto near = hn::AndNot(far, valid);
-        if (hn::AllFalse(d, near)) continue;
-        auto inside = hn::And(near, hn::And(hn::Ge(s0, zero), hn::And(hn::Ge(s1, zero), hn::Ge(s2, zero))));
-        auto deep = hn::And(near, hn::And(hn::Gt(s0, pos_r), hn::And(hn::Gt(s1, pos_r), hn::Gt(s2, pos_r))));
-        if (f.degenerate) inside = deep = hn::FirstN(d, 0);
-        // Pixels near the image's last pixel load through a copy, so no vector reads past the buffers.
-        const size_t at = row + static_cast<size_t>(x);
-        const bool whole = at + static_cast<size_t>(N) <= npix;
-        double* lt_p = log_t + at;
-        if (!whole) std::copy(lt_p, log_t + npix, tmp_t);
-        V lt = hn::LoadU(d, whole ? lt_p : tmp_t);
-        lt = hn::Add(lt, hn::IfThenElseZero(deep, log_eps));
-        const auto rest = hn::AndNot(deep, near);
-        if (hn::AllFalse(d, rest)) {  // only deep pixels: D clamped to 1 − ε, no pair
-          hn::BlendedStore(lt, deep, d, lt_p);
-          continue;
-        }
-        // Squared distance to each edge segment; the nearest of the three is the nearest boundary point,
-        // inside or outside. (The backward pass recomputes that point.)
-        V best = hn::Set(d, HUGE_VAL), bk = zero;
-        for (int k = 0; k < 3; ++k) {
-          const V t = hn::Min(hn::Max(hn::MulAdd(t_a[k], u, t_c[k]), zero), one);
-          const V rx = hn::NegMulAdd(t, ex[k], hn::Sub(u, px[k]));
-          const V ry = hn::NegMulAdd(t, ey[k], qy[k]);
-          const V d2 = hn::MulAdd(rx, rx, hn::Mul(ry, ry));
-          const auto closer = hn::Lt(d2, best);
-          best = hn::IfThenElse(closer, d2, best);
-          if (k > 0) bk = hn::IfThenElse(closer, hn::Set(d, static_cast<double>(k)), bk);
-        }
-        const auto keep = hn::And(rest, hn::Or(inside, hn::Le(best, cull_d2)));
-        if (hn::AllFalse(d, keep)) {
-          hn::BlendedStore(lt, deep, d, lt_p);
-          continue;
-        }
-        const V xa = hn::Mul(best, inv_sigma);  // |x|
-        const V e = hn::Exp(d, hn::Neg(xa));
-        const V one_e = hn::Add(one, e);
-        const auto in_keep = hn::And(inside, keep);
-        lt = hn::Sub(lt, hn::IfThenElseZero(in_keep, xa));
-        double* pr_p = prod + at;
-        if (!whole) std::copy(pr_p, prod + npix, tmp_p);
-        V pr = hn::Mul(hn::LoadU(d, whole ? pr_p : tmp_p), hn::IfThenElse(keep, one_e, one));
-        const auto overflow = hn::And(keep, hn::Gt(pr, big));
-        if (!hn::AllFalse(d, overflow)) {
-          lt = hn::Sub(lt, hn::IfThenElseZero(overflow, hn::Log(d, pr)));
-          pr = hn::IfThenElse(overflow, one, pr);
-        }
-        const auto touched = hn::Or(deep, keep);
-        hn::BlendedStore(lt, touched, d, lt_p);
-        hn::BlendedStore(pr, keep, d, pr_p);
-        // D = sigmoid(±|x|): 1/(1 + e) inside, e/(1 + e) outside; w = D·δ/σ.
-        const V D = hn::Div(hn::IfThenElse(inside, one, e), one_e);
-        const V w = hn::Mul(D, hn::IfThenElse(inside, inv_sigma, hn::Neg(inv_sigma)));
-        uint8_t bits[8] = {0};
-        hn::StoreMaskBits(d, keep, bits);
-        uint64_t lanes = 0;
-        std::memcpy(&lanes, bits, sizeof lanes);
-        hn::StoreU(bk, d, tmp_k);
-        hn::StoreU(w, d, tmp_w);
-        for (; lanes != 0; lanes &= lanes - 1) {
-          const int lane = __builtin_ctzll(lanes);
-          const int k = static_cast<int>(tmp_k[lane]);
-          pairs.pixel[n] = static_cast<int>(at) + lane;
-          pairs.a[n] = f.idx[k];
-          pairs.b[n] = f.idx[k == 2 ? 0 : k + 1];
-          pairs.w[n] = tmp_w[lane];
-          ++n;
-        }
+// The vector constants and the outputs every evaluation shares.
+template <class D>
+struct Context {
+  using V = hn::Vec<D>;
+  D d;
+  V zero, one, neg_one, cull, kappa, x_max;
+  double inv_sigma, log_eps;
+  int width;
+  double* log_t;
+  SoftPairs* pairs;
+  size_t n;
+};
+
+// One vector's results: per kept lane log(1 − D) (delta), D·δ (signed) and the nearest edge (0, 1, 2).
+template <class D>
+struct LaneResults {
+  hn::Vec<D> delta, Dsig, edge;
+  hn::Mask<D> touched, keep;  // lanes whose pixel sum changes (kept or deep); lanes that are a pair
+};
+
+template <class D, class M>
+HWY_INLINE uint64_t MaskBits(D d, M m) {
+  uint8_t bits[8] = {0};
+  hn::StoreMaskBits(d, m, bits);
+  uint64_t b = 0;
+  std::memcpy(&b, bits, sizeof b);
+  return b;
+}
+
+// Evaluates one vector of (pixel, face) lanes. `src` gives, per edge k, s_k, the unclamped t_k, q_k and e_k
+// (all in units of r but t); `valid` the lanes that hold a pixel. False when no lane's pixel changes.
+template <class D, class Src>
+HWY_INLINE bool Evaluate(const Context<D>& cx, const Src& src, hn::Mask<D> valid, LaneResults<D>& out) {
+  using V = hn::Vec<D>;
+  const D d = cx.d;
+  const V s0 = src.s(0), s1 = src.s(1), s2 = src.s(2);
+  // The face lies in the half-plane s_k ≥ 0: a pixel with s_k < −r is farther than r. (A degenerate face
+  // has s_k = −r/2: never far, inside or deep.)
+  const auto far = hn::Or(hn::Or(hn::Lt(s0, cx.neg_one), hn::Lt(s1, cx.neg_one)), hn::Lt(s2, cx.neg_one));
+  const auto near = hn::AndNot(far, valid);
+  if (hn::AllFalse(d, near)) return false;
+  const auto inside = hn::And(near, hn::And(hn::Ge(s0, cx.zero), hn::And(hn::Ge(s1, cx.zero), hn::Ge(s2, cx.zero))));
+  const auto deep = hn::And(near, hn::And(hn::Gt(s0, cx.one), hn::And(hn::Gt(s1, cx.one), hn::Gt(s2, cx.one))));
+  const auto rest = hn::AndNot(deep, near);
+  V delta = cx.zero, Dsig = cx.zero, bk = cx.zero;
+  auto keep = hn::FirstN(d, 0);
+  if (!hn::AllFalse(d, rest)) {
+    // Squared distance to each edge segment; the nearest of the three is the nearest boundary point, inside
+    // or outside. (The backward pass recomputes that point in double.)
+    V best = hn::Set(d, HUGE_VALF);
+    for (int k = 0; k < 3; ++k) {
+      const V t = hn::Min(hn::Max(src.t(k), cx.zero), cx.one);
+      const V rx = hn::NegMulAdd(t, src.ex(k), src.qx(k)), ry = hn::NegMulAdd(t, src.ey(k), src.qy(k));
+      const V d2 = hn::MulAdd(rx, rx, hn::Mul(ry, ry));
+      const auto closer = hn::Lt(d2, best);
+      best = hn::IfThenElse(closer, d2, best);
+      if (k > 0) bk = hn::IfThenElse(closer, hn::Set(d, static_cast<float>(k)), bk);
+    }
+    keep = hn::And(rest, hn::Or(inside, hn::Le(best, cx.cull)));
+    if (!hn::AllFalse(d, keep)) {
+      // log(1 − D) = −softplus(x) = −max(x, 0) − log(1 + e^−|x|). Kept pairs have |x| ≤ κ; the clamp only
+      // keeps the dropped lanes in Exp's range. log(1 + e) rather than log1p(e): 1 + e rounds by at most
+      // 2^−24, an absolute error below 1.2e-7 in the sum, the size of x's own rounding, without log1p's
+      // division.
+      const V xa = hn::Min(hn::Mul(best, cx.kappa), cx.x_max);
+      const V e = hn::Exp(d, hn::Neg(xa));
+      const V one_e = hn::Add(cx.one, e);
+      delta = hn::Neg(hn::Add(hn::IfThenElseZero(inside, xa), hn::Log(d, one_e)));
+      // D·δ = sigmoid(±|x|)·δ: 1/(1 + e) inside, −e/(1 + e) outside.
+      Dsig = hn::Div(hn::IfThenElse(inside, cx.one, hn::Neg(e)), one_e);
+    }
+  }
+  out.touched = hn::Or(deep, keep);
+  if (hn::AllFalse(d, out.touched)) return false;
+  out.keep = keep, out.delta = delta, out.Dsig = Dsig, out.edge = bk;
+  return true;
+}
+
+// Appends the kept lanes' pairs (pixel, the nearest edge's endpoints idx_k, idx_{k+1}, w = D·δ/σ in double),
+// with AVX-512 by compressing stores (the pair arrays have a vector's slack), then adds each touched lane's term to its
+// pixel (log ε, in double, for a deep one) one lane at a time, since lanes may share a pixel.
+template <class D, class VI = hn::Vec<hn::RebindToSigned<D>>>
+HWY_INLINE void Commit(Context<D>& cx, const LaneResults<D>& r, VI pixel, VI idx0, VI idx1, VI idx2) {
+  const D d = cx.d;
+  const hn::RebindToSigned<D> di;
+  SoftPairs& p = *cx.pairs;
+  if (!hn::AllFalse(d, r.keep)) {
+    const auto e1 = hn::RebindMask(di, hn::Eq(r.edge, cx.one)), e2 = hn::RebindMask(di, hn::Gt(r.edge, cx.one));
+    const VI a = hn::IfThenElse(e1, idx1, hn::IfThenElse(e2, idx2, idx0));
+    const VI b = hn::IfThenElse(e1, idx2, hn::IfThenElse(e2, idx0, idx1));
+    size_t n = cx.n;
+#if HWY_TARGET <= HWY_AVX3
+    const auto keep = hn::RebindMask(di, r.keep);
+    hn::CompressStore(pixel, keep, di, p.pixel.data() + n);
+    hn::CompressStore(a, keep, di, p.a.data() + n);
+    const size_t kept = hn::CompressStore(b, keep, di, p.b.data() + n);
+    // w in double, a half vector at a time.
+    const hn::Half<D> dh;
+    const hn::Rebind<double, decltype(dh)> dd;
+    const auto inv_sigma = hn::Set(dd, cx.inv_sigma), zero = hn::Zero(dd);
+    const auto k01 = hn::IfThenElseZero(r.keep, cx.one);
+    const size_t lo = hn::CompressStore(hn::Mul(hn::PromoteTo(dd, hn::LowerHalf(dh, r.Dsig)), inv_sigma),
+                                        hn::Gt(hn::PromoteTo(dd, hn::LowerHalf(dh, k01)), zero), dd, p.w.data() + n);
+    hn::CompressStore(hn::Mul(hn::PromoteTo(dd, hn::UpperHalf(dh, r.Dsig)), inv_sigma),
+                      hn::Gt(hn::PromoteTo(dd, hn::UpperHalf(dh, k01)), zero), dd, p.w.data() + n + lo);
+    n += kept;
+#else
+    // Without AVX-512's compressing stores a lane at a time (the emulated compress measured slower).
+    alignas(64) int32_t tp[HWY_LANES(float)], ta[HWY_LANES(float)], tb[HWY_LANES(float)];
+    alignas(64) float tw[HWY_LANES(float)];
+    hn::Store(pixel, di, tp);
+    hn::Store(a, di, ta);
+    hn::Store(b, di, tb);
+    hn::Store(r.Dsig, d, tw);
+    int* pp = p.pixel.data();
+    int *pa = p.a.data(), *pb = p.b.data();
+    double* pw = p.w.data();
+    for (uint64_t l = MaskBits(d, r.keep); l != 0; l &= l - 1, ++n) {
+      const int lane = __builtin_ctzll(l);
+      pp[n] = tp[lane], pa[n] = ta[lane], pb[n] = tb[lane], pw[n] = tw[lane] * cx.inv_sigma;
+    }
+#endif
+    cx.n = n;
+  }
+  alignas(64) int32_t px[HWY_LANES(float)];
+  alignas(64) float delta[HWY_LANES(float)];
+  hn::Store(pixel, di, px);
+  hn::Store(r.delta, d, delta);
+  const uint64_t kept = MaskBits(d, r.keep);
+  for (uint64_t l = MaskBits(d, r.touched); l != 0; l &= l - 1) {
+    const int lane = __builtin_ctzll(l);
+    cx.log_t[px[lane]] += (kept >> lane) & 1 ? static_cast<double>(delta[lane]) : cx.log_eps;
+  }
+}
+
+// Small boxes, one face per lane (structure of arrays, faces in the order of increasing box area, padded
+// with empty faces to a multiple of the lanes): lane i of group g is pixel m of face g·N + i's box.
+enum SmallField { kS0, kSX, kSY, kT0, kTX, kTY, kQX, kQY, kEX, kEY, kPerEdge };
+enum SmallFaceField { kArea = 3 * kPerEdge, kBw, kInvBw, kFloatFields };
+enum SmallIntField { kPix0, kIdx0, kIdx1, kIdx2, kIntFields };
+struct SmallFaces {
+  size_t stride = 0;  // entries per field
+  std::vector<float> f;
+  std::vector<int32_t> i;
+  const float* field(int k, SmallField q) const { return f.data() + (kPerEdge * k + q) * stride; }
+};
+
+template <class D>
+struct SmallSource {
+  using V = hn::Vec<D>;
+  D d;
+  const SmallFaces* sf;
+  size_t at;
+  V dx, dy, q_x, q_y;
+  V load(int k, SmallField q) const { return hn::LoadU(d, sf->field(k, q) + at); }
+  V s(int k) const { return hn::MulAdd(load(k, kSY), dy, hn::MulAdd(load(k, kSX), dx, load(k, kS0))); }
+  V t(int k) const { return hn::MulAdd(load(k, kTY), dy, hn::MulAdd(load(k, kTX), dx, load(k, kT0))); }
+  V qx(int k) const { return hn::MulAdd(q_x, dx, load(k, kQX)); }
+  V qy(int k) const { return hn::MulAdd(q_y, dy, load(k, kQY)); }
+  V ex(int k) const { return load(k, kEX); }
+  V ey(int k) const { return load(k, kEY); }
+};
+
+// A face's per-edge values at the centre (uo, vo) of pixel (xo, yo), and their steps per pixel, in the
+// units above, as double.
+struct EdgeForms {
+  double s0[3], sx[3], sy[3], t0[3], tx[3], ty[3], qx[3], qy[3], ex[3], ey[3];
+};
+void edge_forms(const RasterFace& f, double uo, double vo, double du, double dv, double inv_r, EdgeForms& e) {
+  for (int k = 0; k < 3; ++k) {
+    const double qx = uo - f.px[k], qy = vo - f.py[k];
+    e.s0[k] = f.degenerate ? -0.5 : (f.ex[k] * qy - f.ey[k] * qx) * f.nscale[k] * inv_r;
+    e.sx[k] = -f.ey[k] * f.nscale[k] * du * inv_r;
+    e.sy[k] = f.ex[k] * f.nscale[k] * dv * inv_r;
+    e.t0[k] = (qx * f.ex[k] + qy * f.ey[k]) * f.inv_len2[k];
+    e.tx[k] = f.ex[k] * f.inv_len2[k] * du;
+    e.ty[k] = f.ey[k] * f.inv_len2[k] * dv;
+    e.qx[k] = qx * inv_r, e.qy[k] = qy * inv_r;
+    e.ex[k] = f.ex[k] * inv_r, e.ey[k] = f.ey[k] * inv_r;
+  }
+}
+
+// One face's chunk of lanes at offsets (dx, dy) from the origin of `e` (broadcast constants).
+template <class D>
+struct ChunkSource {
+  using V = hn::Vec<D>;
+  D d;
+  const EdgeForms* e;
+  V dx, dy, q_x, q_y;
+  V set(double x) const { return hn::Set(d, static_cast<float>(x)); }
+  V s(int k) const { return hn::MulAdd(set(e->sy[k]), dy, hn::MulAdd(set(e->sx[k]), dx, set(e->s0[k]))); }
+  V t(int k) const { return hn::MulAdd(set(e->ty[k]), dy, hn::MulAdd(set(e->tx[k]), dx, set(e->t0[k]))); }
+  V qx(int k) const { return hn::MulAdd(q_x, dx, set(e->qx[k])); }
+  V qy(int k) const { return hn::MulAdd(q_y, dy, set(e->qy[k])); }
+  V ex(int k) const { return set(e->ex[k]); }
+  V ey(int k) const { return set(e->ey[k]); }
+};
+
+// Boxes of at most kSmallArea pixels and kSmallSide pixels a side go one face per lane: at the coarse stages
+// most faces cover one to a few pixels, which would leave a face's own vector mostly idle. The side bounds
+// the lanes' offsets from the box's corner, hence the float rounding.
+constexpr int kSmallArea = 64, kSmallSide = 16;
+
+// The lanes' work is laid out in blocks of kBlock lanes whatever the vector width (AVX-512's 16 floats, two
+// AVX2 vectors, four SSE ones): each lane's origin and the order of the sums into a pixel do not depend on
+// the instruction set, so the targets with FMA (AVX2, AVX-512) give bit-identical results.
+constexpr size_t kBlock = 16;
+static_assert(kBlock % HWY_LANES(float) == 0, "a block is a whole number of vectors");
+
+void SoftForward(const FaceList& faces, const RasterConstants& c, double* log_t, SoftPairs& pairs) {
+  using D = hn::ScalableTag<float>;
+  using V = hn::Vec<D>;
+  const D d;
+  const hn::RebindToSigned<D> di;
+  const hn::ScalableTag<double> dd;  // the set-up, in double
+  const hn::Rebind<int32_t, decltype(dd)> d32;
+  const hn::Rebind<float, decltype(dd)> dfh;
+  const hn::RebindToSigned<decltype(dd)> d64;
+  using VD = hn::Vec<decltype(dd)>;
+  const size_t N = hn::Lanes(d), Nd = hn::Lanes(dd);
+  const int W = c.width, H = c.height;
+  const double du = 2.0 / W, dv = -2.0 / H;  // the step from one pixel centre to the next in u and in v
+  const double inv_r = 1.0 / c.r;
+  Context<D> cx;
+  cx.d = d;
+  cx.zero = hn::Zero(d), cx.one = hn::Set(d, 1.0f), cx.neg_one = hn::Set(d, -1.0f);
+  cx.cull = hn::Set(d, static_cast<float>(c.cull_d2 * inv_r * inv_r));
+  cx.kappa = hn::Set(d, static_cast<float>(c.cull_d2 * c.inv_sigma));
+  cx.x_max = hn::Set(d, 80.0f);
+  cx.log_eps = c.log_eps, cx.inv_sigma = c.inv_sigma, cx.width = W, cx.log_t = log_t, cx.pairs = &pairs;
+  cx.n = pairs.count;
+  const V q_x = hn::Set(d, static_cast<float>(du * inv_r)), q_y = hn::Set(d, static_cast<float>(dv * inv_r));
+  const V iota = hn::Iota(d, 0.0f), half = hn::Set(d, 0.5f);
+  LaneResults<D> res;
+  thread_local std::vector<int32_t> box;  // per face: x0, y0, x1, y1 (x1 < x0: no box)
+  thread_local std::vector<uint32_t> order;
+  thread_local std::vector<RasterFace> large;
+  thread_local SmallFaces sf;
+  const size_t nf = faces.count;
+
+  // Every face's widened pixel box, as setup_face computes it (the same double operations), a vector of
+  // faces at a time; a vertex behind the eye has NaN coordinates.
+  box.resize(4 * (nf + Nd));
+  alignas(64) int32_t ta[HWY_LANES(double)], tb[HWY_LANES(double)], tc[HWY_LANES(double)];
+  const auto gather3 = [&](size_t j, size_t m, const int32_t* a, const int32_t* b, const int32_t* cc,
+                           VD (&u)[3], VD (&v)[3]) HWY_ATTR {
+    for (size_t l = 0; l < Nd; ++l) {  // lanes past m repeat the last face
+      const size_t s = j + std::min(l, m - 1);
+      ta[l] = a[s], tb[l] = b[s], tc[l] = cc[s];
+    }
+    const int32_t* t[3] = {ta, tb, tc};
+    for (int k = 0; k < 3; ++k) {
+      const auto i = hn::PromoteTo(d64, hn::LoadU(d32, t[k]));
+      u[k] = hn::GatherIndex(dd, faces.u, i), v[k] = hn::GatherIndex(dd, faces.v, i);
+    }
+  };
+  const VD rv = hn::Set(dd, c.r), onev = hn::Set(dd, 1.0), halfv = hn::Set(dd, 0.5), zerov = hn::Zero(dd);
+  const VD Wv = hn::Set(dd, W), Hv = hn::Set(dd, H);
+  for (size_t j = 0; j < nf; j += Nd) {
+    const size_t m = std::min(Nd, nf - j);
+    VD u[3], v[3];
+    gather3(j, m, faces.a, faces.b, faces.c, u, v);
+    auto ok = hn::FirstN(dd, m);
+    for (int k = 0; k < 3; ++k) ok = hn::And(ok, hn::And(hn::Eq(u[k], u[k]), hn::Eq(v[k], v[k])));
+    const VD umin = hn::Sub(hn::Min(hn::Min(u[0], u[1]), u[2]), rv), umax = hn::Add(hn::Max(hn::Max(u[0], u[1]), u[2]), rv);
+    const VD vmin = hn::Sub(hn::Min(hn::Min(v[0], v[1]), v[2]), rv), vmax = hn::Add(hn::Max(hn::Max(v[0], v[1]), v[2]), rv);
+    // Clamped in double first, so that the conversion to int cannot overflow.
+    const VD x0 = hn::Min(hn::Max(hn::Ceil(hn::Mul(hn::Sub(hn::Mul(hn::Add(umin, onev), Wv), onev), halfv)), zerov), Wv);
+    const VD x1 = hn::Max(hn::Min(hn::Floor(hn::Mul(hn::Sub(hn::Mul(hn::Add(umax, onev), Wv), onev), halfv)), hn::Sub(Wv, onev)), hn::Set(dd, -1.0));
+    const VD y0 = hn::Min(hn::Max(hn::Ceil(hn::Mul(hn::Sub(hn::Mul(hn::Sub(onev, vmax), Hv), onev), halfv)), zerov), Hv);
+    const VD y1 = hn::Max(hn::Min(hn::Floor(hn::Mul(hn::Sub(hn::Mul(hn::Sub(onev, vmin), Hv), onev), halfv)), hn::Sub(Hv, onev)), hn::Set(dd, -1.0));
+    ok = hn::And(ok, hn::And(hn::Le(x0, x1), hn::Le(y0, y1)));
+    hn::StoreU(hn::DemoteTo(d32, hn::IfThenElseZero(ok, x0)), d32, box.data() + j);
+    hn::StoreU(hn::DemoteTo(d32, hn::IfThenElseZero(ok, y0)), d32, box.data() + (nf + Nd) + j);
+    hn::StoreU(hn::DemoteTo(d32, hn::IfThenElse(ok, x1, hn::Set(dd, -1.0))), d32, box.data() + 2 * (nf + Nd) + j);
+    hn::StoreU(hn::DemoteTo(d32, hn::IfThenElseZero(ok, y1)), d32, box.data() + 3 * (nf + Nd) + j);
+  }
+  const int32_t *bx0 = box.data(), *by0 = bx0 + (nf + Nd), *bx1 = by0 + (nf + Nd), *by1 = bx1 + (nf + Nd);
+
+  // Sort the small boxes by area (counting sort); the large ones keep their order and are set up one at a
+  // time (setup_face).
+  size_t starts[kSmallArea + 2] = {0};
+  const auto bucket = [&](size_t j) -> size_t {  // 0: no box; kSmallArea + 1: not small
+    const int bw = bx1[j] - bx0[j] + 1, bh = by1[j] - by0[j] + 1;
+    if (bw <= 0) return 0;
+    if (bw > kSmallSide || bh > kSmallSide) return kSmallArea + 1;
+    return std::min(static_cast<size_t>(bw) * static_cast<size_t>(bh), size_t{kSmallArea + 1});
+  };
+  for (size_t j = 0; j < nf; ++j) ++starts[bucket(j)];
+  for (size_t a = 0, at = 0; a <= kSmallArea + 1; ++a) {
+    const size_t k = starts[a];
+    starts[a] = at, at += k;
+  }
+  order.resize(nf);
+  size_t total_area = 0;
+  for (size_t j = 0; j < nf; ++j) {
+    total_area += static_cast<size_t>(std::max(0, bx1[j] - bx0[j] + 1)) * static_cast<size_t>(by1[j] - by0[j] + 1);
+    order[starts[bucket(j)]++] = static_cast<uint32_t>(j);
+  }
+  // After the scatter starts[a] is the end of bucket a.
+  const size_t small_begin = starts[0], small_end = starts[kSmallArea], n_small = small_end - small_begin;
+  if (cx.n + total_area + N > pairs.pixel.size()) reserve_pairs(pairs, cx.n + total_area + N);
+
+  // The small faces' per-edge forms at their box's corner, a vector of faces at a time, into the
+  // structure of arrays (padding: area 0, no lane valid).
+  sf.stride = (n_small + kBlock - 1) / kBlock * kBlock;
+  sf.f.resize(kFloatFields * sf.stride);
+  sf.i.resize(kIntFields * sf.stride);
+  std::fill(sf.f.begin() + kArea * sf.stride + n_small, sf.f.begin() + (kArea + 1) * sf.stride, 0.0f);
+  const uint32_t* small = order.data() + small_begin;
+  const VD du_v = hn::Set(dd, du), dv_v = hn::Set(dd, dv), inv_r_v = hn::Set(dd, inv_r);
+  const VD u_off = hn::Set(dd, 1.0 / W - 1.0), v_off = hn::Set(dd, 1.0 - 1.0 / H);
+  alignas(64) int32_t tx0[HWY_LANES(double)], ty0[HWY_LANES(double)];
+  alignas(64) int32_t sa[HWY_LANES(double)], sb[HWY_LANES(double)], sc[HWY_LANES(double)];
+  for (size_t s = 0; s < n_small; s += Nd) {
+    const size_t m = std::min(Nd, n_small - s);
+    for (size_t l = 0; l < Nd; ++l) {
+      const size_t j = small[s + std::min(l, m - 1)];
+      sa[l] = faces.a[j], sb[l] = faces.b[j], sc[l] = faces.c[j], tx0[l] = bx0[j], ty0[l] = by0[j];
+      if (l >= m) continue;
+      const int bw = bx1[j] - bx0[j] + 1, bh = by1[j] - by0[j] + 1;
+      sf.f[kArea * sf.stride + s + l] = static_cast<float>(bw * bh);
+      sf.f[kBw * sf.stride + s + l] = static_cast<float>(bw);
+      sf.f[kInvBw * sf.stride + s + l] = 1.0f / static_cast<float>(bw);
+      sf.i[kPix0 * sf.stride + s + l] = by0[j] * W + bx0[j];
+      sf.i[kIdx0 * sf.stride + s + l] = faces.a[j];
+      sf.i[kIdx1 * sf.stride + s + l] = faces.b[j];
+      sf.i[kIdx2 * sf.stride + s + l] = faces.c[j];
+    }
+    VD px[3], py[3];
+    gather3(0, Nd, sa, sb, sc, px, py);
+    VD ex[3], ey[3], il2[3];
+    for (int k = 0; k < 3; ++k) {
+      const int k1 = k == 2 ? 0 : k + 1;
+      ex[k] = hn::Sub(px[k1], px[k]), ey[k] = hn::Sub(py[k1], py[k]);
+      const VD l2 = hn::Add(hn::Mul(ex[k], ex[k]), hn::Mul(ey[k], ey[k]));
+      il2[k] = hn::IfThenElseZero(hn::Gt(l2, zerov), hn::Div(onev, l2));
+    }
+    const VD area2 = hn::Sub(hn::Mul(ex[0], hn::Sub(py[2], py[0])), hn::Mul(ey[0], hn::Sub(px[2], px[0])));
+    // A degenerate face has no inside: s_k = −r/2, never far, inside or deep (setup_face's nscale 0).
+    const auto degenerate = hn::Or(hn::Eq(area2, zerov), hn::Not(hn::IsFinite(area2)));
+    const VD uo = hn::MulAdd(hn::PromoteTo(dd, hn::LoadU(d32, tx0)), du_v, u_off);
+    const VD vo = hn::MulAdd(hn::PromoteTo(dd, hn::LoadU(d32, ty0)), dv_v, v_off);
+    for (int k = 0; k < 3; ++k) {
+      const VD ns = hn::IfThenZeroElse(degenerate, hn::CopySign(hn::Sqrt(il2[k]), area2));
+      const VD qx = hn::Sub(uo, px[k]), qy = hn::Sub(vo, py[k]);
+      const VD field[kPerEdge] = {
+          hn::IfThenElse(degenerate, hn::Set(dd, -0.5),
+                         hn::Mul(hn::Mul(hn::Sub(hn::Mul(ex[k], qy), hn::Mul(ey[k], qx)), ns), inv_r_v)),
+          hn::Mul(hn::Mul(hn::Neg(ey[k]), ns), hn::Mul(du_v, inv_r_v)),
+          hn::Mul(hn::Mul(ex[k], ns), hn::Mul(dv_v, inv_r_v)),
+          hn::Mul(hn::MulAdd(qx, ex[k], hn::Mul(qy, ey[k])), il2[k]),
+          hn::Mul(hn::Mul(ex[k], il2[k]), du_v),
+          hn::Mul(hn::Mul(ey[k], il2[k]), dv_v),
+          hn::Mul(qx, inv_r_v),
+          hn::Mul(qy, inv_r_v),
+          hn::Mul(ex[k], inv_r_v),
+          hn::Mul(ey[k], inv_r_v)};
+      for (int q = 0; q < kPerEdge; ++q)
+        hn::StoreU(hn::DemoteTo(dfh, field[q]), dfh, sf.f.data() + (kPerEdge * k + q) * sf.stride + s);
+    }
+  }
+  SmallSource<D> ss{d, &sf, 0, cx.zero, cx.zero, q_x, q_y};
+  const float* area = sf.f.data() + kArea * sf.stride;
+  const int32_t* pix0 = sf.i.data() + kPix0 * sf.stride;
+  const int32_t* idx0 = sf.i.data() + kIdx0 * sf.stride;
+  const int32_t* idx1 = sf.i.data() + kIdx1 * sf.stride;
+  const int32_t* idx2 = sf.i.data() + kIdx2 * sf.stride;
+  const auto Wi = hn::Set(di, W);
+  // A lane's pixel index from its offsets, in int32 (dy·W need not be exact in float).
+  const auto lane_pixel = [&](hn::Vec<hn::RebindToSigned<D>> origin, V dy, V dx) HWY_ATTR {
+    return hn::Add(origin, hn::Add(hn::Mul(hn::ConvertTo(di, dy), Wi), hn::ConvertTo(di, dx)));
+  };
+  for (size_t g = 0; g < n_small; g += kBlock) {
+    const int slots = static_cast<int>(area[std::min(g + kBlock, n_small) - 1]);  // the block's largest
+    for (int m = 0; m < slots; ++m) {
+      const V M = hn::Set(d, static_cast<float>(m));
+      for (size_t at = g; at < g + kBlock; at += N) {
+        ss.at = at;
+        const V bw = hn::LoadU(d, sf.f.data() + kBw * sf.stride + at);
+        // The row ⌊(m + ½)/bw⌋, exact in float for these small m.
+        ss.dy = hn::Floor(hn::Mul(hn::Add(M, half), hn::LoadU(d, sf.f.data() + kInvBw * sf.stride + at)));
+        ss.dx = hn::NegMulAdd(ss.dy, bw, M);
+        if (!Evaluate(cx, ss, hn::Lt(M, hn::LoadU(d, area + at)), res)) continue;
+        Commit(cx, res, lane_pixel(hn::LoadU(di, pix0 + at), ss.dy, ss.dx),
+               hn::LoadU(di, idx0 + at), hn::LoadU(di, idx1 + at), hn::LoadU(di, idx2 + at));
       }
     }
   }
-  pairs.count = n;
+
+  // Larger boxes, a face at a time: boxes at most 2N pixels wide as one run of bw·bh pixels (several rows
+  // per vector), wider boxes a row at a time; the origin moves with the run's row or the row's chunk.
+  ChunkSource<D> cs{d, nullptr, cx.zero, cx.zero, q_x, q_y};
+  const auto chunk = [&](const RasterFace& f, int xo, int yo, hn::Mask<D> valid) HWY_ATTR {
+    EdgeForms e;
+    edge_forms(f, du * xo + (1.0 / W - 1.0), 1.0 + dv * yo - 1.0 / H, du, dv, inv_r, e);
+    cs.e = &e;
+    if (!Evaluate(cx, cs, valid, res)) return;
+    Commit(cx, res, lane_pixel(hn::Set(di, yo * W + xo), cs.dy, cs.dx), hn::Set(di, f.idx[0]), hn::Set(di, f.idx[1]), hn::Set(di, f.idx[2]));
+  };
+  for (size_t j = small_end; j < nf; ++j) {
+    RasterFace f;
+    if (!setup_face(faces, order[j], c, f)) continue;
+    const int bw = f.x1 - f.x0 + 1;
+    const size_t box = static_cast<size_t>(bw) * static_cast<size_t>(f.y1 - f.y0 + 1);
+    // Within a run the lane's row is ⌊(p + ½)/bw⌋, exact in float for p < 2²¹.
+    if (bw <= static_cast<int>(2 * kBlock) && box < (size_t{1} << 20)) {
+      const V bwv = hn::Set(d, static_cast<float>(bw)), inv_bw = hn::Set(d, 1.0f / static_cast<float>(bw));
+      const V boxv = hn::Set(d, static_cast<float>(box));
+      for (size_t p = 0; p < box; p += kBlock) {
+        const int row = static_cast<int>(p) / bw;
+        for (size_t q = p; q < std::min(p + kBlock, box); q += N) {
+          const V P = hn::Add(iota, hn::Set(d, static_cast<float>(q)));
+          const V y_abs = hn::Floor(hn::Mul(hn::Add(P, half), inv_bw));
+          cs.dx = hn::NegMulAdd(y_abs, bwv, P);
+          cs.dy = hn::Sub(y_abs, hn::Set(d, static_cast<float>(row)));
+          chunk(f, f.x0, f.y0 + row, hn::Lt(P, boxv));
+        }
+      }
+    } else {
+      cs.dy = cx.zero;
+      for (int y = f.y0; y <= f.y1; ++y)
+        for (int x = f.x0; x <= f.x1; x += kBlock)
+          for (int sub = 0; sub < static_cast<int>(kBlock) && x + sub <= f.x1; sub += static_cast<int>(N)) {
+            cs.dx = hn::Add(iota, hn::Set(d, static_cast<float>(sub)));
+            chunk(f, x, y, hn::FirstN(d, static_cast<size_t>(f.x1 - x - sub + 1)));
+          }
+    }
+  }
+  pairs.count = cx.n;
 }
 
-void Finalize(size_t n, double* log_t, const double* prod, double* alpha) {
+void Finalize(size_t n, const double* log_t, double* alpha) {
   const hn::ScalableTag<double> d;
   const size_t N = hn::Lanes(d);
-  const auto zero = hn::Zero(d), one = hn::Set(d, 1.0);
+  const auto zero = hn::Zero(d);
   size_t i = 0;
   for (; i + N <= n; i += N) {
-    auto lt = hn::LoadU(d, log_t + i);
-    const auto pr = hn::LoadU(d, prod + i);
-    const auto has_prod = hn::Ne(pr, one);
-    // Most pixels lie outside every face (nothing to do) or in the plain inside (no product).
-    if (hn::AllFalse(d, has_prod) && hn::AllTrue(d, hn::Eq(lt, zero))) {
+    const auto lt = hn::LoadU(d, log_t + i);
+    const auto covered = hn::Ne(lt, zero);
+    // Most pixels lie outside every face's reach.
+    if (hn::AllFalse(d, covered)) {
       hn::StoreU(zero, d, alpha + i);
       continue;
     }
-    if (!hn::AllFalse(d, has_prod)) lt = hn::Sub(lt, hn::IfThenElseZero(has_prod, hn::Log(d, pr)));
-    hn::StoreU(lt, d, log_t + i);
-    hn::StoreU(hn::IfThenElseZero(hn::Ne(lt, zero), hn::Neg(hn::Expm1(d, lt))), d, alpha + i);
+    hn::StoreU(hn::IfThenElseZero(covered, hn::Neg(hn::Expm1(d, lt))), d, alpha + i);
   }
-  for (; i < n; ++i) {
-    if (prod[i] != 1.0) log_t[i] -= std::log(prod[i]);
-    alpha[i] = log_t[i] == 0 ? 0.0 : -std::expm1(log_t[i]);
+  for (; i < n; ++i) alpha[i] = log_t[i] == 0 ? 0.0 : -std::expm1(log_t[i]);
+}
+
+// The backward pass over the pairs, a vector of pairs at a time in double (the reference's formula,
+// soft_rasterize.cpp): the pixel's centre from its index, the endpoints gathered, the nearest point on
+// the segment recomputed; the four sums scattered one lane at a time (pairs share vertices).
+void Backward(const SoftPairs& q, int W, int H, const double* u_of, const double* v_of, const double* dL_dalpha,
+              const double* alpha, double* g_u, double* g_v) {
+  const hn::ScalableTag<double> d;
+  const hn::Rebind<int32_t, decltype(d)> d32;
+  const hn::RebindToSigned<decltype(d)> di;
+  using V = hn::Vec<decltype(d)>;
+  const size_t N = hn::Lanes(d);
+  const V zero = hn::Zero(d), one = hn::Set(d, 1.0), half = hn::Set(d, 0.5), minus_two = hn::Set(d, -2.0);
+  const V Wv = hn::Set(d, W), inv_W = hn::Set(d, 1.0 / W);
+  const V du = hn::Set(d, 2.0 / W), u_off = hn::Set(d, 1.0 / W - 1.0);
+  const V dv = hn::Set(d, -2.0 / H), v_off = hn::Set(d, 1.0 - 1.0 / H);
+  alignas(64) double cax[HWY_LANES(double)], cay[HWY_LANES(double)], cbx[HWY_LANES(double)],
+      cby[HWY_LANES(double)], w_tail[HWY_LANES(double)];
+  alignas(64) int32_t p_tail[HWY_LANES(double)], a_tail[HWY_LANES(double)], b_tail[HWY_LANES(double)];
+  for (size_t j = 0; j < q.count; j += N) {
+    const size_t m = std::min(N, q.count - j);
+    const int32_t *pp = q.pixel.data() + j, *pa = q.a.data() + j, *pb = q.b.data() + j;
+    const double* pw = q.w.data() + j;
+    if (m < N) {  // the last pairs, through a copy padded with pair 0's (its lanes not scattered)
+      for (size_t l = 0; l < N; ++l) {
+        const size_t s = l < m ? j + l : 0;
+        p_tail[l] = q.pixel[s], a_tail[l] = q.a[s], b_tail[l] = q.b[s], w_tail[l] = q.w[s];
+      }
+      pp = p_tail, pa = a_tail, pb = b_tail, pw = w_tail;
+    }
+    const auto p32 = hn::LoadU(d32, pp);
+    const auto pix = hn::PromoteTo(di, p32), ia = hn::PromoteTo(di, hn::LoadU(d32, pa)),
+               ib = hn::PromoteTo(di, hn::LoadU(d32, pb));
+    const V pf = hn::PromoteTo(d, p32);
+    // The row ⌊(p + ½)/W⌋: exact, the quotient is at least 1/(2W) from an integer.
+    const V y = hn::Floor(hn::Mul(hn::Add(pf, half), inv_W));
+    const V x = hn::NegMulAdd(y, Wv, pf);
+    const V u = hn::MulAdd(x, du, u_off), v = hn::MulAdd(y, dv, v_off);
+    const V ua = hn::GatherIndex(d, u_of, ia), va = hn::GatherIndex(d, v_of, ia);
+    const V ex = hn::Sub(hn::GatherIndex(d, u_of, ib), ua), ey = hn::Sub(hn::GatherIndex(d, v_of, ib), va);
+    const V qx = hn::Sub(u, ua), qy = hn::Sub(v, va);
+    const V l2 = hn::MulAdd(ex, ex, hn::Mul(ey, ey));
+    const V t = hn::IfThenElseZero(
+        hn::Gt(l2, zero), hn::Min(hn::Max(hn::Div(hn::MulAdd(qx, ex, hn::Mul(qy, ey)), l2), zero), one));
+    const V rx = hn::NegMulAdd(t, ex, qx), ry = hn::NegMulAdd(t, ey, qy);
+    const V g = hn::Mul(hn::GatherIndex(d, dL_dalpha, pix), hn::Sub(one, hn::GatherIndex(d, alpha, pix)));
+    const V gx = hn::Mul(minus_two, hn::Mul(g, hn::LoadU(d, pw)));
+    const V ca = hn::Mul(gx, hn::Sub(one, t)), cb = hn::Mul(gx, t);
+    hn::Store(hn::Mul(ca, rx), d, cax);
+    hn::Store(hn::Mul(ca, ry), d, cay);
+    hn::Store(hn::Mul(cb, rx), d, cbx);
+    hn::Store(hn::Mul(cb, ry), d, cby);
+    for (size_t l = 0; l < m; ++l) {
+      g_u[pa[l]] += cax[l], g_v[pa[l]] += cay[l];
+      g_u[pb[l]] += cbx[l], g_v[pb[l]] += cby[l];
+    }
   }
 }
 
 void IouSums(size_t n, const double* alpha, const double* target, double& inter, double& uni) {
+  // Partial sums by index modulo kBlock, added in a fixed order: the same result on every target.
   const hn::ScalableTag<double> d;
-  const size_t N = hn::Lanes(d);
-  auto vi = hn::Zero(d), vu = hn::Zero(d);
+  using V = hn::Vec<decltype(d)>;
+  const size_t N = hn::Lanes(d), subs = kBlock / N;
+  V vi[kBlock], vu[kBlock];
+  for (size_t s = 0; s < subs; ++s) vi[s] = vu[s] = hn::Zero(d);
   size_t i = 0;
-  for (; i + N <= n; i += N) {
-    const auto a = hn::LoadU(d, alpha + i), t = hn::LoadU(d, target + i);
-    const auto at = hn::Mul(a, t);
-    vi = hn::Add(vi, at);
-    vu = hn::Add(vu, hn::Sub(hn::Add(a, t), at));
-  }
-  inter = hn::GetLane(hn::SumOfLanes(d, vi));
-  uni = hn::GetLane(hn::SumOfLanes(d, vu));
+  for (; i + kBlock <= n; i += kBlock)
+    for (size_t s = 0; s < subs; ++s) {
+      const V a = hn::LoadU(d, alpha + i + s * N), t = hn::LoadU(d, target + i + s * N);
+      const V at = hn::Mul(a, t);
+      vi[s] = hn::Add(vi[s], at);
+      vu[s] = hn::Add(vu[s], hn::Sub(hn::Add(a, t), at));
+    }
+  alignas(64) double pi[kBlock], pu[kBlock];
+  for (size_t s = 0; s < subs; ++s) hn::Store(vi[s], d, pi + s * N), hn::Store(vu[s], d, pu + s * N);
+  inter = 0, uni = 0;
+  for (size_t k = 0; k < kBlock; ++k) inter += pi[k], uni += pu[k];
   for (; i < n; ++i) {
     inter += alpha[i] * target[i];
     uni += alpha[i] + target[i] - alpha[i] * target[i];
@@ -201,10 +578,11 @@ struct Kernels {
   decltype(&N_SSSE3::SoftForward) forward;
   decltype(&N_SSSE3::Finalize) finalize;
   decltype(&N_SSSE3::IouSums) iou_sums;
+  decltype(&N_SSSE3::Backward) backward;
 };
 
 // Best first. The CPU features each Highway target assumes (hwy/targets.cc).
-#define SHAPE_KERNELS(ns) &ns::SoftForward, &ns::Finalize, &ns::IouSums
+#define SHAPE_KERNELS(ns) &ns::SoftForward, &ns::Finalize, &ns::IouSums, &ns::Backward
 const Kernels kKernels[] = {
 #if HWY_TARGETS & HWY_AVX3
     {"AVX3",
@@ -264,17 +642,19 @@ const Kernels& kernels() {
 
 }  // namespace
 
-void soft_forward_simd(const std::vector<RasterFace>& faces, const RasterConstants& c, double* log_t,
-                       double* prod, SoftPairs& pairs) {
-  kernels().forward(faces, c, log_t, prod, pairs);
+void soft_forward_simd(const FaceList& faces, const RasterConstants& c, double* log_t, SoftPairs& pairs) {
+  kernels().forward(faces, c, log_t, pairs);
 }
 
-void soft_finalize_simd(size_t n, double* log_t, const double* prod, double* alpha) {
-  kernels().finalize(n, log_t, prod, alpha);
-}
+void soft_finalize_simd(size_t n, const double* log_t, double* alpha) { kernels().finalize(n, log_t, alpha); }
 
 void iou_sums_simd(size_t n, const double* alpha, const double* target, double& inter, double& uni) {
   kernels().iou_sums(n, alpha, target, inter, uni);
+}
+
+void soft_backward_simd(const SoftPairs& pairs, int width, int height, const double* u_of, const double* v_of,
+                        const double* dL_dalpha, const double* alpha, double* g_u, double* g_v) {
+  kernels().backward(pairs, width, height, u_of, v_of, dL_dalpha, alpha, g_u, g_v);
 }
 
 void reserve_pairs(SoftPairs& p, size_t size) {
