@@ -20,6 +20,7 @@
 #include "libshape/deform/orientation_barrier.h"
 #include "libshape/deform/shrink_wrap.h"
 #include "libshape/deform/surface_attraction.h"
+#include "libshape/deform/untangle.h"
 #include "libshape/deform/vertex_parametrization.h"
 #include "libshape/eval/mesh_quality.h"
 #include "libshape/eval/point_mesh_distance.h"
@@ -31,6 +32,7 @@
 #include "libshape/render/camera.h"
 #include "libshape/synth/thin_part_shapes.h"
 #include "libshape/template/load_template.h"
+#include "libshape/template/mirror_map.h"
 #include "libshape/template/spherified_cube.h"
 #include "test_support.h"
 
@@ -579,22 +581,90 @@ TEST(DeformToTemplate, RepeatsStagesOnlyWhileFarFromConverged) {
   o.repeat_below_iou = 0.95;
   const auto r = shape::deform_to_template(air.V, air.F, T, TF, o);
   ASSERT_GE(r.stage_iou.size(), 2u);
-  EXPECT_EQ(r.iterations, 40 * static_cast<int>(r.stage_iou.size()));
+  EXPECT_EQ(r.iterations - r.repair_steps, 40 * static_cast<int>(r.stage_iou.size()));
   EXPECT_GT(r.stage_iou.back(), r.stage_iou.front() + 0.02);
   EXPECT_LE(r.stage_iou.size(), 4u);  // max_stage_repeats = 3
-  // A box passes a low bar at once: one round, and the same result as without the test.
+  // Below the bar the thin-part regularizer weights take over after the first round: with them set to
+  // the normal weights, the first round is the same and the result is not.
+  EXPECT_TRUE(r.thin_parts);
+  auto same = o;
+  same.thin_laplacian_weight = o.laplacian_weight;
+  same.thin_flatten_weight = o.flatten_weight;
+  const auto s = shape::deform_to_template(air.V, air.F, T, TF, same);
+  EXPECT_TRUE(s.thin_parts);
+  EXPECT_EQ(s.stage_iou.front(), r.stage_iou.front());
+  EXPECT_GT((s.V - r.V).cwiseAbs().maxCoeff(), 1e-6);
+  // A box passes a low bar at once: one round, and the same result as without the test, whatever the
+  // thin-part weights.
   Eigen::MatrixXd B;
   Eigen::MatrixXi BF;
   box({0.9, 0.6, 2.0}, B, BF);
   o.repeat_below_iou = 0.5;
   const auto a = shape::deform_to_template(B, BF, T, TF, o);
   EXPECT_EQ(a.stage_iou.size(), 1u);
+  EXPECT_FALSE(a.thin_parts);
+  auto wild = o;
+  wild.thin_laplacian_weight = 10;
+  wild.thin_flatten_weight = 0;
+  EXPECT_EQ(shape::deform_to_template(B, BF, T, TF, wild).V, a.V);
   o.repeat_below_iou = 0;
   const auto b = shape::deform_to_template(B, BF, T, TF, o);
   EXPECT_TRUE(b.stage_iou.empty());
   EXPECT_EQ(a.V, b.V);
   o.repeat_below_iou = 1.5;
   EXPECT_THROW(shape::deform_to_template(B, BF, T, TF, o), shape::Error);
+}
+
+TEST(Untangle, RemovesAPushedThroughVertexAndLeavesTheRestAlone) {
+  Eigen::MatrixXd T, out;
+  Eigen::MatrixXi F;
+  shape::load_template("", T, F);
+  const Eigen::VectorXi mirror = shape::mirror_map(T, F).vertex;
+  const Eigen::VectorXi none;
+  // A clean mesh: nothing to do, returned as it is.
+  auto r = shape::untangle(T, F, T, none, {}, out);
+  EXPECT_EQ(out, T);
+  EXPECT_EQ(r.rounds, 0);
+  EXPECT_EQ(r.moved_vertices, 0);
+  // One vertex (off the mirror plane) and its mirror image pushed through the sphere's centre: their faces
+  // turn over and cross the far side.
+  int k = 0;
+  while (mirror[k] == k || std::abs(T(k, 0)) < 0.2) ++k;
+  Eigen::MatrixXd V = T;
+  V.row(k) *= -0.9;
+  V.row(mirror[k]) = V.row(k);
+  V(mirror[k], 0) = -V(k, 0);
+  ASSERT_GT(shape::count_self_intersections(V, F), 0);
+  ASSERT_GT(shape::count_flipped_faces(T, V, F), 0);
+  shape::UntangleOptions o;
+  o.rounds = 0;  // off: unchanged, defects reported
+  r = shape::untangle(V, F, T, mirror, o, out);
+  EXPECT_EQ(out, V);
+  EXPECT_GT(r.self_intersections, 0);
+  r = shape::untangle(V, F, T, mirror, {}, out);
+  EXPECT_GT(r.self_intersections_before, 0);
+  EXPECT_GT(r.flipped_before, 0);
+  EXPECT_EQ(r.self_intersections, 0);
+  EXPECT_EQ(r.flipped, 0);
+  EXPECT_EQ(shape::count_self_intersections(out, F), 0);
+  EXPECT_EQ(shape::count_flipped_faces(T, out, F), 0);
+  // Only vertices near the defect moved, and the mesh is still exactly mirror-symmetric.
+  int moved = 0;
+  for (Eigen::Index v = 0; v < T.rows(); ++v) {
+    if (out.row(v) != V.row(v)) ++moved;
+    const int m = mirror[v];
+    EXPECT_EQ(out(v, 0), -out(m, 0));
+    EXPECT_EQ(out(v, 1), out(m, 1));
+    EXPECT_EQ(out(v, 2), out(m, 2));
+  }
+  EXPECT_EQ(moved, r.moved_vertices);
+  EXPECT_GT(moved, 2);
+  EXPECT_LT(moved, T.rows() / 4);
+  EXPECT_THROW(shape::untangle(V.topRows(10), F, T, none, {}, out), shape::Error);
+  EXPECT_THROW(shape::untangle(V, F, T, mirror.head(5), {}, out), shape::Error);
+  o = {};
+  o.step = 0;
+  EXPECT_THROW(shape::untangle(V, F, T, none, o, out), shape::Error);
 }
 
 TEST(ShrinkWrap, MovesASphereOntoABox) {

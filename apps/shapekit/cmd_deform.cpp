@@ -38,8 +38,11 @@ struct Options {
   std::vector<std::string> cad;
   std::string out, templ, schedule = "default", init, cameras, init_mesh;
   int views = 0, res = 0, iters = 0, threads = 2, views_per_iteration = -1, surface_views = 0,
-      surface_res = 0, plateau_window = -1, surface_query_interval = 0, orientation_repair_rounds = -1;
-  double surface_weight = -1, repeat_below_iou = -1, plateau_min_gain = -1, orientation_weight = -1;
+      surface_res = 0, plateau_window = -1, surface_query_interval = 0, orientation_repair_rounds = -1,
+      max_stage_repeats = -1, untangle_rounds = -1;
+  double surface_weight = -1, repeat_below_iou = -1, plateau_min_gain = -1, orientation_weight = -1,
+         repeat_min_gain = -1, laplacian_weight = -1, flatten_weight = -1, thin_laplacian_weight = -1,
+         thin_flatten_weight = -1;
   unsigned seed = 0;
   bool reference = false, no_symmetry = false, half_surface_queries = false;
   shape::PrepareOptions prepare;
@@ -55,6 +58,13 @@ shape::DeformOptions make_options(const Options& o) {
   if (o.orientation_weight >= 0) d.orientation_weight = o.orientation_weight;
   if (o.orientation_repair_rounds >= 0) d.orientation_repair_rounds = o.orientation_repair_rounds;
   if (o.repeat_below_iou >= 0) d.repeat_below_iou = o.repeat_below_iou;
+  if (o.repeat_min_gain >= 0) d.repeat_min_gain = o.repeat_min_gain;
+  if (o.max_stage_repeats >= 0) d.max_stage_repeats = o.max_stage_repeats;
+  if (o.laplacian_weight >= 0) d.laplacian_weight = o.laplacian_weight;
+  if (o.flatten_weight >= 0) d.flatten_weight = o.flatten_weight;
+  if (o.thin_laplacian_weight >= 0) d.thin_laplacian_weight = o.thin_laplacian_weight;
+  if (o.thin_flatten_weight >= 0) d.thin_flatten_weight = o.thin_flatten_weight;
+  if (o.untangle_rounds >= 0) d.untangle_rounds = o.untangle_rounds;
   if (o.surface_views > 0) d.surface_views = o.surface_views;
   if (o.surface_res > 0) d.surface_resolution = o.surface_res;
   if (o.half_surface_queries) d.surface_half_queries = true;
@@ -165,6 +175,25 @@ shapekit::Command cmd(
                      "repeat a stage (up to 3 times) while the training IoU at its resolution is below this "
                      "and still gaining (0: never)")
           ->check(shapekit::finite_range(0.0, 1.0));
+      app.add_option("--repeat-min-gain", o->repeat_min_gain,
+                     "a stage repeats only while its last round gained at least this much IoU (default 0.002)")
+          ->check(shapekit::finite_range(0.0, 1.0));
+      app.add_option("--max-stage-repeats", o->max_stage_repeats, "most repeats of one stage (default 3)")
+          ->check(shapekit::int_range(0, 1000));
+      app.add_option("--laplacian-weight", o->laplacian_weight, "weight of the Laplacian regularizer (default 0.03)")
+          ->check(shapekit::finite_range(0.0, 1e6));
+      app.add_option("--flatten-weight", o->flatten_weight, "weight of the flatten regularizer (default 0.0003)")
+          ->check(shapekit::finite_range(0.0, 1e6));
+      app.add_option("--thin-laplacian-weight", o->thin_laplacian_weight,
+                     "Laplacian weight once a stage ends below --repeat-below-iou (thin parts; default 0.1)")
+          ->check(shapekit::finite_range(0.0, 1e6));
+      app.add_option("--thin-flatten-weight", o->thin_flatten_weight,
+                     "flatten weight once a stage ends below --repeat-below-iou (thin parts; default 0.0001)")
+          ->check(shapekit::finite_range(0.0, 1e6));
+      app.add_option("--untangle-rounds", o->untangle_rounds,
+                     "rounds of local smoothing removing flipped faces and self-intersections left after the "
+                     "orientation repair (0: none, the default; costs IoU on thin parts, docs/conversion.md)")
+          ->check(shapekit::int_range(0, 100000));
       app.add_option(
           "--cameras", o->cameras,
           "training views from a .npy of (distance, elevation°, azimuth°) rows, SoftRas's look_at "

@@ -62,6 +62,13 @@ void DeformObjective::set_orientation_weight(double w) {
   w_.orientation = w;
 }
 
+void DeformObjective::set_regularizer_weights(double laplacian, double flatten) {
+  if (!(laplacian >= 0 && std::isfinite(laplacian)) || !(flatten >= 0 && std::isfinite(flatten)))
+    throw Error("deform objective: loss weights must be finite and ≥ 0");
+  w_.laplacian = laplacian;
+  w_.flatten = flatten;
+}
+
 void DeformObjective::set_stage(int resolution, double sigma, double cull_eps) {
   if (resolution < 1 || !(sigma > 0) || !(cull_eps > 0 && cull_eps < 0.5))
     throw Error("deform objective: bad stage (resolution " + std::to_string(resolution) + ", sigma " +

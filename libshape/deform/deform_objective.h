@@ -59,6 +59,10 @@ class DeformObjective {
   // The orientation barrier's weight for the following evaluate() calls (the final repair raises it).
   // Throws shape::Error when w is negative or not finite.
   void set_orientation_weight(double w);
+  // The Laplacian and flatten regularizers' weights for the following evaluate() calls (changed once a
+  // shape shows thin parts, deform/deform_to_template.h). Throws shape::Error when one is negative or not
+  // finite.
+  void set_regularizer_weights(double laplacian, double flatten);
 
   const std::vector<Camera>& cameras() const { return cameras_; }
   // The current stage's target silhouette of view v (resolution², row-major, 1 inside).

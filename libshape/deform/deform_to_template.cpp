@@ -17,6 +17,7 @@
 #include "libshape/deform/camera_angles.h"
 #include "libshape/deform/deform_objective.h"
 #include "libshape/deform/loss_plateau.h"
+#include "libshape/deform/untangle.h"
 #include "libshape/deform/vertex_parametrization.h"
 #include "libshape/eval/mesh_quality.h"
 #include "libshape/mesh/mesh_info.h"
@@ -106,7 +107,8 @@ void validate_deform_options(const DeformOptions& o) {
                   std::to_string(s.sigma) + ", iterations " + std::to_string(s.iterations) + ")");
   if (!(o.lr > 0 && std::isfinite(o.lr)) || !(o.beta1 >= 0 && o.beta1 < 1) || !(o.beta2 >= 0 && o.beta2 < 1))
     throw Error("deform: bad Adam parameters");
-  for (double w : {o.laplacian_weight, o.flatten_weight, o.surface_weight, o.orientation_weight})
+  for (double w : {o.laplacian_weight, o.flatten_weight, o.surface_weight, o.orientation_weight,
+                   o.thin_laplacian_weight, o.thin_flatten_weight})
     if (!(w >= 0) || !std::isfinite(w)) throw Error("deform: loss weights must be finite and ≥ 0");
   if (!(o.camera_distance > 0) || !std::isfinite(o.camera_distance))
     throw Error("deform: camera_distance must be positive and finite");
@@ -124,9 +126,10 @@ void validate_deform_options(const DeformOptions& o) {
     throw Error("deform: orientation_margin must be in [0, 1), the repair's rounds and steps ≥ 0");
   if (!(o.stage_end_lr > 0 && o.stage_end_lr <= 1)) throw Error("deform: stage_end_lr must be in (0, 1]");
   if (!(o.repeat_below_iou >= 0 && o.repeat_below_iou <= 1) || !(o.repeat_min_gain >= 0) ||
-      !std::isfinite(o.repeat_min_gain) || o.max_stage_repeats < 0)
+      !std::isfinite(o.repeat_min_gain) || o.max_stage_repeats < 0 || o.untangle_rounds < 0)
     throw Error(
-        "deform: repeat_below_iou must be in [0, 1], repeat_min_gain finite and ≥ 0, max_stage_repeats ≥ 0");
+        "deform: repeat_below_iou must be in [0, 1], repeat_min_gain finite and ≥ 0, max_stage_repeats and "
+        "untangle_rounds ≥ 0");
   if (o.plateau_window < 0 || !(o.plateau_min_gain >= 0) || !std::isfinite(o.plateau_min_gain))
     throw Error("deform: plateau_window must be ≥ 0 and plateau_min_gain finite and ≥ 0");
   if (!(o.init_fill > 0 && o.init_fill < 1)) throw Error("deform: init_fill must be in (0, 1)");
@@ -274,6 +277,11 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
       par.forward(displace, centre, V);
       r.stage_iou.push_back(stage_iou(stage.resolution));
       const double iou = r.stage_iou.back();
+      if (!r.thin_parts && iou < o.repeat_below_iou) {
+        // Thin parts: the surface must stretch into them and fold sharply at their edges.
+        r.thin_parts = true;
+        objective.set_regularizer_weights(o.thin_laplacian_weight, o.thin_flatten_weight);
+      }
       const bool gaining = round == 0 || iou - r.stage_iou[r.stage_iou.size() - 2] >= o.repeat_min_gain;
       if (iou >= o.repeat_below_iou || !gaining || round >= o.max_stage_repeats) break;
     }
@@ -299,6 +307,13 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
       }
       if (count_flipped_faces(templV, V, templF) == 0) break;
     }
+  }
+  if (o.untangle_rounds > 0) {
+    UntangleOptions u;
+    u.rounds = o.untangle_rounds;
+    Eigen::MatrixXd clean;
+    r.untangle = untangle(V, templF, templV, mirror, u, clean);
+    V = clean;
   }
   r.iou_loss = loss.iou;
   r.laplacian_loss = loss.laplacian;

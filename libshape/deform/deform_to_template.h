@@ -26,6 +26,7 @@
 #include <Eigen/Core>
 
 #include "libshape/deform/shrink_wrap.h"
+#include "libshape/deform/untangle.h"
 
 namespace shape {
 
@@ -113,6 +114,19 @@ struct DeformOptions {
   double repeat_below_iou = 0.85;
   double repeat_min_gain = 0.002;
   int max_stage_repeats = 3;
+  // Thin parts: once a stage round ends below repeat_below_iou (the shape has parts the ellipsoid must be
+  // stretched into: wings, frames, handlebars; the test cars never do), the regularizers take these
+  // weights for the rest of the conversion. The flatten term resists the sharp folds at a wing's edges
+  // and is relaxed; the uniform Laplacian, which also spreads vertices evenly (into the wings), is
+  // raised. 0.1 / 0.0001 (from 0.03 / 0.0003) measured best of those tried on the thin-part shapes and the
+  // public aircraft; a flatten weight of 0 fits better still but crosses the sheets of thin parts
+  // (self-intersections) (docs/conversion.md, "Thin parts").
+  double thin_laplacian_weight = 0.1;
+  double thin_flatten_weight = 0.0001;
+  // Defects the orientation repair leaves (faces still flipped, self-intersecting face pairs) removed by
+  // local smoothing (deform/untangle.h) for at most this many rounds; 0: not done. A mesh without a
+  // defect is left as it is.
+  int untangle_rounds = 0;
   // Early stopping: a stage (each round of it) ends before its `iterations` once the mean total loss of
   // its last plateau_window steps is not below that of the plateau_window steps before by at least
   // plateau_min_gain times the latter (the views differ from step to step, so single steps are too
@@ -164,6 +178,8 @@ struct DeformResult {
   double cad_mirror_iou = -1;
   int flipped_before_repair = 0;  // faces flipped against the template after the stages
   int repair_steps = 0;           // Adam steps of the final orientation repair (part of `iterations`)
+  bool thin_parts = false;         // a stage round ended below repeat_below_iou: thin-part weights used
+  UntangleResult untangle;        // the final clean-up (all zero when it was off)
   double seconds = 0;             // wall time of the optimization
   double cpu_seconds = 0;         // CPU time of the calling thread (all of it when views run serially,
                                   // as inside a parallel loop over cars)
@@ -175,7 +191,8 @@ struct DeformResult {
 // (0, 90), view_phase not finite, cull_eps outside [0, 0.5), the 3D term on with ε not > 0, surface_views
 // < 1, surface_resolution outside [4, 4096] or surface_query_interval < 1, plateau_window < 0, plateau_min_gain negative or not finite,
 // stage_end_lr outside (0, 1], a camera angle not finite or at distance ≤ 0, repeat_below_iou outside
-// [0, 1], repeat_min_gain negative or not finite, max_stage_repeats < 0, init_fill outside (0, 1), or the
+// [0, 1], repeat_min_gain negative or not finite, max_stage_repeats < 0, a thin-part weight negative or not
+// finite, untangle_rounds < 0, init_fill outside (0, 1), or the
 // shrink wrap on with iterations < 0, step outside (0, 1] or relax outside [0, 1], orientation_margin
 // outside [0, 1), orientation_repair_rounds or orientation_repair_steps < 0, or init Shape with an
 // init_shape that is not finite, has fewer than 4 vertices or a flat bounding box (deform_to_template also
