@@ -71,12 +71,13 @@ struct ConversionRecord {
   int surface_faces = 0, iterations = 0;
   std::vector<double> stage_iou;  // DeformResult::stage_iou
   std::vector<int> stage_steps;   // DeformResult::stage_steps
+  bool thin_parts = false;        // DeformResult::thin_parts (thin-part regularizer weights were used)
   double seconds = 0, cpu_seconds = 0;
   ConversionQuality quality;
 };
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ConversionRecord, input, output, prepare, preparation, parameters,
                                    normalization, losses, surface_faces, iterations, stage_iou, stage_steps,
-                                   seconds, cpu_seconds, quality)
+                                   thin_parts, seconds, cpu_seconds, quality)
 
 // The record of one conversion of `input`, prepared with `prepare` (which did `preparation`) and deformed
 // with `options`, whose mesh went to `output`: the result's figures and the quality of its mesh (mesh_info,
