@@ -62,6 +62,10 @@ class DeformObjective {
   // Builds the barrier the first time w > 0. Throws shape::Error when w is negative or not finite, or as
   // OrientationBarrier does then (e.g. a degenerate template face).
   void set_orientation_weight(double w);
+  // The Laplacian and flatten regularizers' weights for the following evaluate() calls (changed once a
+  // shape shows thin parts, deform/deform_to_template.h). Throws shape::Error when one is negative or not
+  // finite.
+  void set_regularizer_weights(double laplacian, double flatten);
 
   const std::vector<Camera>& cameras() const { return cameras_; }
   // The current stage's target silhouette of view v (resolution², row-major, 1 inside).
