@@ -350,7 +350,8 @@ TEST(DeformToTemplate, SymmetricConversionIsExactlyMirrorSymmetric) {
 
 // `--no-symmetry` gives what the converter gave before symmetric conversion existed: the vertex sum of a
 // short conversion of the lopsided box as shapekit 6809297 (main before this change) wrote it (with the
-// orientation barrier and repair, which came later, turned off), and the option recorded in the sidecar
+// orientation barrier and repair and the thin-part weights, which came later, turned off: the short stages
+// end below repeat_below_iou, so the thin-part weights would apply), and the option recorded in the sidecar
 // either way. The sum is that of the float SIMD rasterizer (issue 17, fourth round), bit-identical on AVX2
 // and AVX-512 (CPUs without FMA round differently); with 6809297's double-precision rasterizer it was
 // (36.095401354613266, −1.7560646734522156, −122.84543821404554), the same run's train IoU 0.8556 against
@@ -365,7 +366,9 @@ TEST(DeformCli, NoSymmetryGivesTheOldResultAndTheSettingIsRecorded) {
   const std::string common = "deform --cad '" + (dir / "box.obj").string() +
                              "' --schedule 32:1e-4:30,64:2.5e-5:20 --views 16 --views-per-iter 6 --threads 1";
   const auto old = shape::test::run_cli(
-      common + " --no-symmetry --orientation-weight 0 --orientation-repair-rounds 0 --out '" +
+      common +
+      " --no-symmetry --orientation-weight 0 --orientation-repair-rounds 0 --thin-laplacian-weight 0.03"
+      " --thin-flatten-weight 0.0003 --out '" +
       (dir / "off").string() + "'");
   ASSERT_EQ(old.status, 0) << old.output;
   const auto sym = shape::test::run_cli(common + " --out '" + (dir / "on").string() + "'");

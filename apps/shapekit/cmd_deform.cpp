@@ -44,7 +44,7 @@ struct Options {
          repeat_min_gain = -1, laplacian_weight = -1, flatten_weight = -1, thin_laplacian_weight = -1,
          thin_flatten_weight = -1;
   unsigned seed = 0;
-  bool reference = false, no_symmetry = false, half_surface_queries = false;
+  bool reference = false, no_symmetry = false, full_surface_queries = false;
   shape::PrepareOptions prepare;
 };
 
@@ -67,7 +67,7 @@ shape::DeformOptions make_options(const Options& o) {
   if (o.untangle_rounds >= 0) d.untangle_rounds = o.untangle_rounds;
   if (o.surface_views > 0) d.surface_views = o.surface_views;
   if (o.surface_res > 0) d.surface_resolution = o.surface_res;
-  if (o.half_surface_queries) d.surface_half_queries = true;
+  if (o.full_surface_queries) d.surface_half_queries = false;
   if (o.surface_query_interval > 0) d.surface_query_interval = o.surface_query_interval;
   if (o.plateau_window >= 0) d.plateau_window = o.plateau_window;
   if (o.plateau_min_gain >= 0) d.plateau_min_gain = o.plateau_min_gain;
@@ -148,9 +148,9 @@ shapekit::Command cmd(
           ->check(shapekit::int_range(1, 100000));
       app.add_option("--surface-res", o->surface_res, "resolution of those views' hard renders (default 512)")
           ->check(shapekit::int_range(4, 4096));
-      app.add_flag("--half-surface-queries", o->half_surface_queries,
-                   "symmetric conversion: query the 3D term's nearest point for one vertex per mirror pair, "
-                   "not every vertex (exact for a symmetric CAD; faster, slightly lower IoU on real cars)");
+      app.add_flag("--full-surface-queries", o->full_surface_queries,
+                   "symmetric conversion: query the 3D term's nearest point for every vertex, not one per "
+                   "mirror pair (the default, exact for a symmetric CAD and half the queries)");
       app.add_option(
              "--surface-query-interval", o->surface_query_interval,
              "re-query the 3D term's nearest points every N steps, keeping them in between (default 1)")

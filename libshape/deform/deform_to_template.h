@@ -94,10 +94,11 @@ struct DeformOptions {
   int surface_resolution = 512;
   // Symmetric conversions only: one nearest-point query per mirror pair of vertices, the partner taking
   // the mirrored answer, the side queried alternating from step to step (SurfaceAttraction::set_mirror):
-  // exact for a CAD symmetric about x = 0, half the 3D term's cost (docs/conversion.md measures it on the
-  // nearly symmetric cars: about 6 % less CPU for 0.0003 less IoU, so off by default). Off: every vertex
+  // exact for a CAD symmetric about its mirror plane (x = 0 of the normalized frame, the sagittal plane), half
+  // the 3D term's cost, which after the float rasterizer is the largest part of a car's; on the nearly
+  // symmetric cars it costs no IoU or Chamfer (docs/conversion.md, "Speed, fourth round"). Off: every vertex
   // queried.
-  bool surface_half_queries = false;
+  bool surface_half_queries = true;
   // The 3D term's nearest points re-queried every surface_query_interval steps, the steps between keeping
   // each vertex's last one (SurfaceAttraction::set_query_interval). 1: every step.
   int surface_query_interval = 1;
