@@ -45,8 +45,8 @@ void add_side_box(shape::ProceduralCar& car, double out) {
   for (int i = 0; i < 8; ++i)
     car.V.row(v0 + i) << (i & 1 ? hi : lo).x(), (i & 2 ? hi : lo).y(), (i & 4 ? hi : lo).z();
   Eigen::MatrixXi B(12, 3);
-  B << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7,
-      5;
+  B << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3,
+      7, 5;
   car.F.conservativeResize(f0 + 12, 3);
   car.F.bottomRows(12) = B.array() + static_cast<int>(v0);
 }
@@ -71,7 +71,8 @@ TEST(SagittalPlane, FindsTheMirrorPlaneOfAMovedSymmetricCar) {
   EXPECT_TRUE(shape::asymmetry_warning(p).empty());
   // The plane scores better than planes 1 cm to either side (the statistic has its minimum there).
   for (double d : {-0.01, 0.01})
-    EXPECT_GT(shape::sagittal_plane_at(car.V, car.F, p.offset + d, {}, "car.obj").asymmetry, 10 * p.asymmetry);
+    EXPECT_GT(shape::sagittal_plane_at(car.V, car.F, p.offset + d, {}, "car.obj").asymmetry,
+              10 * p.asymmetry);
   // Deterministic, and independent of the thread count.
   const int threads = omp_get_max_threads();
   omp_set_num_threads(1);
@@ -185,7 +186,8 @@ TEST(SagittalPlane, ErrorsNameTheFile) {
   Eigen::MatrixXi F = car.F;
   F(0, 0) = static_cast<int>(car.V.rows());
   expect_error([&] { shape::sagittal_plane(car.V, F, {}, "thing.stl"); }, "out of range");
-  expect_error([&] { shape::sagittal_plane(car.V, Eigen::MatrixXi(0, 3), {}, "thing.stl"); }, "positive area");
+  expect_error([&] { shape::sagittal_plane(car.V, Eigen::MatrixXi(0, 3), {}, "thing.stl"); },
+               "positive area");
   // A model flat in x is no error: it is its own mirror image about its plane.
   Eigen::MatrixXd flat = car.V;
   flat.col(0).setConstant(0.25);

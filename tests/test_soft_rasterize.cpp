@@ -129,10 +129,9 @@ TEST(SoftRasterize, SimdPathMatchesScalarReference) {
   V.col(0) *= 0.4;
   V.col(1) *= 0.3;
   const auto cam = shape::look_at_camera(2.732, 30, 45, 15.0);
-  const std::vector<SoftRasterSettings> cases = {{32, 32, 1e-4, 1e-4},   {64, 64, 2.5e-5, 1e-4},
-                                                 {128, 128, 3e-6, 1e-4}, {256, 256, 1e-6, 1e-4},
-                                                 {37, 29, 4e-4, 1e-4},   {16, 16, 1e-2, 1e-6},
-                                                 {64, 64, 1e-2, 1e-4}};
+  const std::vector<SoftRasterSettings> cases = {
+      {32, 32, 1e-4, 1e-4}, {64, 64, 2.5e-5, 1e-4}, {128, 128, 3e-6, 1e-4}, {256, 256, 1e-6, 1e-4},
+      {37, 29, 4e-4, 1e-4}, {16, 16, 1e-2, 1e-6},   {64, 64, 1e-2, 1e-4}};
   for (SoftRasterSettings s : cases) {
     SCOPED_TRACE(std::to_string(s.width) + "×" + std::to_string(s.height) + " σ " + std::to_string(s.sigma));
     s.path = SoftRasterPath::Scalar;

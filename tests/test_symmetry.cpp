@@ -379,12 +379,14 @@ TEST(DeformCli, NoSymmetryGivesTheOldResultAndTheSettingIsRecorded) {
   std::cout.precision(17);
   std::cout << "--no-symmetry vertex sum: " << V.colwise().sum() << "\n";
   const Eigen::RowVector3d expected(22.921109583095948, -5.3107760026785353, -116.61439850074731);
-  const std::string simd = shape::soft_raster_simd_targets().empty() ? "" : shape::soft_raster_simd_targets()[0];
+  const std::string simd =
+      shape::soft_raster_simd_targets().empty() ? "" : shape::soft_raster_simd_targets()[0];
   if (simd == "AVX2" || simd == "AVX3")
     EXPECT_LT((V.colwise().sum() - expected).norm(), 1e-6 * V.cwiseAbs().sum());
   else
     std::cout << "golden vertex sum not compared: it was recorded with FMA lanes (AVX2, AVX3), this CPU's "
-                 "best SIMD target is '" << simd << "'\n";
+                 "best SIMD target is '"
+              << simd << "'\n";
   const auto read_json = [](const std::filesystem::path& p) {
     std::ifstream in(p);
     return nlohmann::json::parse(in);

@@ -176,14 +176,17 @@ shapekit::Command cmd(
                      "repeat a stage (up to 3 times) while the training IoU at its resolution is below this "
                      "and still gaining (0: never)")
           ->check(shapekit::finite_range(0.0, 1.0));
-      app.add_option("--repeat-min-gain", o->repeat_min_gain,
-                     "a stage repeats only while its last round gained at least this much IoU (default 0.002)")
+      app.add_option(
+             "--repeat-min-gain", o->repeat_min_gain,
+             "a stage repeats only while its last round gained at least this much IoU (default 0.002)")
           ->check(shapekit::finite_range(0.0, 1.0));
       app.add_option("--max-stage-repeats", o->max_stage_repeats, "most repeats of one stage (default 3)")
           ->check(shapekit::int_range(0, 1000));
-      app.add_option("--laplacian-weight", o->laplacian_weight, "weight of the Laplacian regularizer (default 0.03)")
+      app.add_option("--laplacian-weight", o->laplacian_weight,
+                     "weight of the Laplacian regularizer (default 0.03)")
           ->check(shapekit::finite_range(0.0, 1e6));
-      app.add_option("--flatten-weight", o->flatten_weight, "weight of the flatten regularizer (default 0.0003)")
+      app.add_option("--flatten-weight", o->flatten_weight,
+                     "weight of the flatten regularizer (default 0.0003)")
           ->check(shapekit::finite_range(0.0, 1e6));
       app.add_option("--thin-laplacian-weight", o->thin_laplacian_weight,
                      "Laplacian weight once a stage ends below --repeat-below-iou (thin parts; default 0.1)")

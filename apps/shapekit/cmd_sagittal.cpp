@@ -50,9 +50,7 @@ nlohmann::json survey(const fs::path& file, const Options& o) {
   shape::read_mesh(file, rawV, rawF);
   shape::prepare_cad(rawV, rawF, o.prepare, file.string(), V, F);
   const shape::SagittalPlane p = shape::sagittal_plane(V, F, o.sagittal, file.string());
-  nlohmann::json j = {{"cad", file.string()},
-                      {"plane", p},
-                      {"plane_minus_box_m", p.offset - p.box_center}};
+  nlohmann::json j = {{"cad", file.string()}, {"plane", p}, {"plane_minus_box_m", p.offset - p.box_center}};
   if (o.yaw_scan > 0) {
     // The yaw (about the height axis) at which the model is most nearly symmetric, on a grid.
     double best_yaw = 0, best = p.asymmetry;
@@ -79,7 +77,8 @@ shapekit::Command cmd(
       app.add_option("--samples", o->sagittal.samples, "surface samples per model")
           ->capture_default_str()
           ->check(shapekit::int_range(1, 10000000));
-      app.add_option("--keep", o->sagittal.keep, "share of the smallest mirror distances the robust mean keeps")
+      app.add_option("--keep", o->sagittal.keep,
+                     "share of the smallest mirror distances the robust mean keeps")
           ->capture_default_str()
           ->check(shapekit::finite_range(0.0, 1.0));
       app.add_option("--search", o->sagittal.search, "half range of the plane's scan, × the width")

@@ -18,10 +18,9 @@ inline void add_prepare_options(CLI::App& app, shape::PrepareOptions& p) {
   app.add_option("--length", p.frame.length,
                  "rescale each model so that its length is this many metres (instead of --unit)")
       ->check(shapekit::finite_range(0, 1e6));  // 0: not stated
-  app.add_flag(
-      "--center", p.frame.center,
-      "move each model's origin to its bounding-box centre in height and length and to its sagittal "
-      "(mirror) plane in width (default: keep the CAD's origin, to which pose annotations refer)");
+  app.add_flag("--center", p.frame.center,
+               "move each model's origin to its bounding-box centre in height and length and to its sagittal "
+               "(mirror) plane in width (default: keep the CAD's origin, to which pose annotations refer)");
   app.add_option("--max-faces", p.max_faces,
                  "decimate a CAD model above this many faces after clean-up (0: never)")
       ->capture_default_str()

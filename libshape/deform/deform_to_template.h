@@ -197,7 +197,7 @@ struct DeformResult {
   std::optional<SagittalPlane> mirror_plane;
   int flipped_before_repair = 0;  // faces flipped against the template after the stages
   int repair_steps = 0;           // Adam steps of the final orientation repair (part of `iterations`)
-  bool thin_parts = false;         // a stage round ended below repeat_below_iou: thin-part weights used
+  bool thin_parts = false;        // a stage round ended below repeat_below_iou: thin-part weights used
   UntangleResult untangle;        // the final clean-up (all zero when it was off)
   double seconds = 0;             // wall time of the optimization
   double cpu_seconds = 0;         // CPU time of the calling thread (all of it when views run serially,

@@ -19,8 +19,7 @@ UntangleResult untangle(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, cons
     throw Error("untangle: mirror must be empty or one entry in [0, n) per vertex");
   if (o.rounds < 0 || o.ring < 0 || o.grow_every < 0 || (o.rounds > 0 && o.grow_every == 0) ||
       !(o.step > 0 && o.step <= 1) || o.smooth_iterations < 1)
-    throw Error(
-        "untangle: need rounds, ring ≥ 0, grow_every ≥ 1, step in (0, 1], smooth_iterations ≥ 1");
+    throw Error("untangle: need rounds, ring ≥ 0, grow_every ≥ 1, step in (0, 1], smooth_iterations ≥ 1");
   std::vector<std::vector<int>> nbr(n);
   for (Eigen::Index f = 0; f < F.rows(); ++f)
     for (int k = 0; k < 3; ++k) nbr[F(f, k)].push_back(F(f, (k + 1) % 3));  // each edge once per side
@@ -30,7 +29,9 @@ UntangleResult untangle(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, cons
   for (int round = 0;; ++round) {
     const std::vector<std::array<int, 2>> pairs = self_intersecting_pairs(out, F);
     const std::vector<int> flipped = flipped_faces(templV, out, F);
-    if (round == 0) r.self_intersections_before = static_cast<int>(pairs.size()), r.flipped_before = static_cast<int>(flipped.size());
+    if (round == 0)
+      r.self_intersections_before = static_cast<int>(pairs.size()),
+      r.flipped_before = static_cast<int>(flipped.size());
     r.self_intersections = static_cast<int>(pairs.size());
     r.flipped = static_cast<int>(flipped.size());
     if ((pairs.empty() && flipped.empty()) || round >= o.rounds) break;

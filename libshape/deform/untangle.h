@@ -12,9 +12,9 @@
 namespace shape {
 
 struct UntangleOptions {
-  int rounds = 30;            // detection + smoothing rounds at most (0: nothing is done)
-  int ring = 1;               // neighbour rings added around the offending faces' vertices, grown by one
-                              // every `grow_every` rounds that still find a defect
+  int rounds = 30;  // detection + smoothing rounds at most (0: nothing is done)
+  int ring = 1;     // neighbour rings added around the offending faces' vertices, grown by one
+                    // every `grow_every` rounds that still find a defect
   int grow_every = 5;
   double step = 0.5;          // fraction of the way to the neighbours' mean, (0, 1]
   int smooth_iterations = 3;  // smoothing passes per round

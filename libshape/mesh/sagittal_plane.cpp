@@ -25,8 +25,8 @@ void check(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const SagittalPla
   if (F.size() > 0 && (F.minCoeff() < 0 || F.maxCoeff() >= V.rows()))
     throw Error(name + "a face index is out of range");
   if (o.samples < 1 || !(o.keep > 0 && o.keep <= 1) || !(o.search >= 0 && o.search <= 1) ||
-      o.scan_steps < 3 || o.scan_samples < 1 || !(o.tolerance > 0) || !std::isfinite(o.tolerance) || !(o.far_threshold > 0) ||
-      !std::isfinite(o.far_threshold))
+      o.scan_steps < 3 || o.scan_samples < 1 || !(o.tolerance > 0) || !std::isfinite(o.tolerance) ||
+      !(o.far_threshold > 0) || !std::isfinite(o.far_threshold))
     throw Error(name +
                 "bad options (samples ≥ 1, keep in (0, 1], search in [0, 1], scan_steps ≥ 3, "
                 "scan_samples ≥ 1, tolerance and far_threshold > 0)");
@@ -79,7 +79,8 @@ class MirrorDistances {
   // The robust mean: the mean of the smallest keep share of the distances.
   double score(double c, Eigen::Index count = -1) { return robust_mean(distances(c, count)); }
   double robust_mean(std::vector<double> d) const {
-    const size_t k = std::max<size_t>(1, static_cast<size_t>(std::ceil(keep_ * static_cast<double>(d.size()))));
+    const size_t k =
+        std::max<size_t>(1, static_cast<size_t>(std::ceil(keep_ * static_cast<double>(d.size()))));
     std::sort(d.begin(), d.end());
     double sum = 0;
     for (size_t i = 0; i < k; ++i) sum += d[i];
@@ -121,8 +122,8 @@ SagittalPlane sagittal_plane_at(const Eigen::MatrixXd& V, const Eigen::MatrixXi&
   return p;
 }
 
-SagittalPlane sagittal_plane(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const SagittalPlaneOptions& o,
-                             const std::string& what) {
+SagittalPlane sagittal_plane(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
+                             const SagittalPlaneOptions& o, const std::string& what) {
   check(V, F, o, what);
   MirrorDistances m(V, F, o, what);
   const double box = 0.5 * (m.lo().x() + m.hi().x()), width = m.hi().x() - m.lo().x();

@@ -37,23 +37,23 @@ namespace shape {
 struct SagittalPlaneOptions {
   int samples = 2000;
   std::uint64_t seed = 0;
-  double keep = 0.9;             // share of the smallest distances the robust mean is taken over, (0, 1]
-  double search = 0.15;          // half range of the scan, × the width, [0, 1]; 0: the box centre itself
-  int scan_steps = 41;           // points of the coarse scan (odd: the box centre is one), ≥ 3
-  int scan_samples = 400;        // samples the scan scores on (at most `samples`), ≥ 1
-  double tolerance = 1e-4;       // refinement stops when the bracket is below this × the width, > 0
-  double far_threshold = 0.01;   // × size: a mirrored sample farther than this counts as unpaired, > 0
+  double keep = 0.9;            // share of the smallest distances the robust mean is taken over, (0, 1]
+  double search = 0.15;         // half range of the scan, × the width, [0, 1]; 0: the box centre itself
+  int scan_steps = 41;          // points of the coarse scan (odd: the box centre is one), ≥ 3
+  int scan_samples = 400;       // samples the scan scores on (at most `samples`), ≥ 1
+  double tolerance = 1e-4;      // refinement stops when the bracket is below this × the width, > 0
+  double far_threshold = 0.01;  // × size: a mirrored sample farther than this counts as unpaired, > 0
 };
 
 struct SagittalPlane {
-  double offset = 0;          // c: the plane x = c (metres, the input's frame)
-  double box_center = 0;      // the bounding box's centre in x (metres)
-  double size = 0;            // longest bounding-box extent (metres): the unit of the relative figures
-  double distance = 0;        // robust mean mirror distance at c (metres)
-  double asymmetry = 0;       // distance / size
-  double far_share = 0;       // share of samples farther than far_threshold × size at c, [0, 1]
-  double far_threshold = 0;   // that threshold (metres)
-  double box_asymmetry = 0;   // asymmetry at the box centre (equal to asymmetry when c is the box centre)
+  double offset = 0;             // c: the plane x = c (metres, the input's frame)
+  double box_center = 0;         // the bounding box's centre in x (metres)
+  double size = 0;               // longest bounding-box extent (metres): the unit of the relative figures
+  double distance = 0;           // robust mean mirror distance at c (metres)
+  double asymmetry = 0;          // distance / size
+  double far_share = 0;          // share of samples farther than far_threshold × size at c, [0, 1]
+  double far_threshold = 0;      // that threshold (metres)
+  double box_asymmetry = 0;      // asymmetry at the box centre (equal to asymmetry when c is the box centre)
   bool at_search_limit = false;  // the best scan point was an end of the range (the optimum may lie beyond)
 };
 // Keys: the field names.

@@ -182,8 +182,9 @@ void soft_rasterize(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Ca
   c.width = W, c.height = H;
   c.cull_d2 = s.sigma * std::log((1.0 - s.cull_eps) / s.cull_eps);
   c.r = std::sqrt(c.cull_d2), c.inv_sigma = 1.0 / s.sigma, c.log_eps = std::log(s.cull_eps);
-  const detail::FaceList list{F.col(0).data(), F.col(1).data(), F.col(2).data(), static_cast<size_t>(F.rows()),
-                              P.uv.data(), P.uv.data() + V.rows(), P.in_front.data()};
+  const detail::FaceList list{
+      F.col(0).data(), F.col(1).data(),        F.col(2).data(),  static_cast<size_t>(F.rows()),
+      P.uv.data(),     P.uv.data() + V.rows(), P.in_front.data()};
 
   out.log_transmittance.assign(npix, 0.0);
   out.pairs.count = 0;
@@ -208,8 +209,9 @@ void soft_rasterize(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Ca
   }
 }
 
-void accumulate_soft_rasterize_backward(const Eigen::MatrixXd& V, const Camera& camera, const SoftSilhouette& forward,
-                             const std::vector<double>& dL_dalpha, Eigen::MatrixXd& dL_dV) {
+void accumulate_soft_rasterize_backward(const Eigen::MatrixXd& V, const Camera& camera,
+                                        const SoftSilhouette& forward, const std::vector<double>& dL_dalpha,
+                                        Eigen::MatrixXd& dL_dV) {
   if (V.cols() != 3) throw Error("accumulate_soft_rasterize_backward: V must be n×3");
   if (dL_dalpha.size() != forward.log_transmittance.size())
     throw Error("accumulate_soft_rasterize_backward: dL/dA must have one value per pixel");

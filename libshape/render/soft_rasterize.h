@@ -55,9 +55,9 @@ struct SoftPairs {
 
 struct SoftSilhouette {
   int width = 0, height = 0;
-  std::vector<double> alpha;              // A_i, row-major, row 0 at the top (as rasterize_faces)
-  std::vector<double> log_transmittance;  // log(1 − A_i)
-  SoftPairs pairs;                        // for accumulate_soft_rasterize_backward
+  std::vector<double> alpha;                   // A_i, row-major, row 0 at the top (as rasterize_faces)
+  std::vector<double> log_transmittance;       // log(1 − A_i)
+  SoftPairs pairs;                             // for accumulate_soft_rasterize_backward
   SoftRasterPath path = SoftRasterPath::Simd;  // the forward pass that made it; the backward takes the same
 };
 

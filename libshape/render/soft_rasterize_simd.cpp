@@ -72,8 +72,10 @@ HWY_INLINE bool Evaluate(const Context<D>& cx, const Src& src, hn::Mask<D> valid
   const auto far = hn::Or(hn::Or(hn::Lt(s0, cx.neg_one), hn::Lt(s1, cx.neg_one)), hn::Lt(s2, cx.neg_one));
   const auto near = hn::AndNot(far, valid);
   if (hn::AllFalse(d, near)) return false;
-  const auto inside = hn::And(near, hn::And(hn::Ge(s0, cx.zero), hn::And(hn::Ge(s1, cx.zero), hn::Ge(s2, cx.zero))));
-  const auto deep = hn::And(near, hn::And(hn::Gt(s0, cx.one), hn::And(hn::Gt(s1, cx.one), hn::Gt(s2, cx.one))));
+  const auto inside =
+      hn::And(near, hn::And(hn::Ge(s0, cx.zero), hn::And(hn::Ge(s1, cx.zero), hn::Ge(s2, cx.zero))));
+  const auto deep =
+      hn::And(near, hn::And(hn::Gt(s0, cx.one), hn::And(hn::Gt(s1, cx.one), hn::Gt(s2, cx.one))));
   const auto rest = hn::AndNot(deep, near);
   V delta = cx.zero, Dsig = cx.zero, bk = cx.zero;
   auto keep = hn::FirstN(d, 0);
@@ -118,7 +120,8 @@ HWY_INLINE void Commit(Context<D>& cx, const LaneResults<D>& r, VI pixel, VI idx
   const hn::RebindToSigned<D> di;
   SoftPairs& p = *cx.pairs;
   if (!hn::AllFalse(d, r.keep)) {
-    const auto e1 = hn::RebindMask(di, hn::Eq(r.edge, cx.one)), e2 = hn::RebindMask(di, hn::Gt(r.edge, cx.one));
+    const auto e1 = hn::RebindMask(di, hn::Eq(r.edge, cx.one)),
+               e2 = hn::RebindMask(di, hn::Gt(r.edge, cx.one));
     const VI a = hn::IfThenElse(e1, idx1, hn::IfThenElse(e2, idx2, idx0));
     const VI b = hn::IfThenElse(e1, idx2, hn::IfThenElse(e2, idx0, idx1));
     size_t n = cx.n;
@@ -132,8 +135,9 @@ HWY_INLINE void Commit(Context<D>& cx, const LaneResults<D>& r, VI pixel, VI idx
     const hn::Rebind<double, decltype(dh)> dd;
     const auto inv_sigma = hn::Set(dd, cx.inv_sigma), zero = hn::Zero(dd);
     const auto k01 = hn::IfThenElseZero(r.keep, cx.one);
-    const size_t lo = hn::CompressStore(hn::Mul(hn::PromoteTo(dd, hn::LowerHalf(dh, r.Dsig)), inv_sigma),
-                                        hn::Gt(hn::PromoteTo(dd, hn::LowerHalf(dh, k01)), zero), dd, p.w.data() + n);
+    const size_t lo =
+        hn::CompressStore(hn::Mul(hn::PromoteTo(dd, hn::LowerHalf(dh, r.Dsig)), inv_sigma),
+                          hn::Gt(hn::PromoteTo(dd, hn::LowerHalf(dh, k01)), zero), dd, p.w.data() + n);
     hn::CompressStore(hn::Mul(hn::PromoteTo(dd, hn::UpperHalf(dh, r.Dsig)), inv_sigma),
                       hn::Gt(hn::PromoteTo(dd, hn::UpperHalf(dh, k01)), zero), dd, p.w.data() + n + lo);
     n += kept;
@@ -276,7 +280,7 @@ void SoftForward(const FaceList& faces, const RasterConstants& c, double* log_t,
   box.resize(4 * (nf + Nd));
   alignas(64) int32_t ta[HWY_LANES(double)], tb[HWY_LANES(double)], tc[HWY_LANES(double)];
   const auto gather3 = [&](size_t j, size_t m, const int32_t* a, const int32_t* b, const int32_t* cc,
-                           VD (&u)[3], VD (&v)[3]) HWY_ATTR {
+                           VD(&u)[3], VD(&v)[3]) HWY_ATTR {
     for (size_t l = 0; l < Nd; ++l) {  // lanes past m repeat the last face
       const size_t s = j + std::min(l, m - 1);
       ta[l] = a[s], tb[l] = b[s], tc[l] = cc[s];
@@ -295,17 +299,26 @@ void SoftForward(const FaceList& faces, const RasterConstants& c, double* log_t,
     gather3(j, m, faces.a, faces.b, faces.c, u, v);
     auto ok = hn::FirstN(dd, m);
     for (int k = 0; k < 3; ++k) ok = hn::And(ok, hn::And(hn::Eq(u[k], u[k]), hn::Eq(v[k], v[k])));
-    const VD umin = hn::Sub(hn::Min(hn::Min(u[0], u[1]), u[2]), rv), umax = hn::Add(hn::Max(hn::Max(u[0], u[1]), u[2]), rv);
-    const VD vmin = hn::Sub(hn::Min(hn::Min(v[0], v[1]), v[2]), rv), vmax = hn::Add(hn::Max(hn::Max(v[0], v[1]), v[2]), rv);
+    const VD umin = hn::Sub(hn::Min(hn::Min(u[0], u[1]), u[2]), rv),
+             umax = hn::Add(hn::Max(hn::Max(u[0], u[1]), u[2]), rv);
+    const VD vmin = hn::Sub(hn::Min(hn::Min(v[0], v[1]), v[2]), rv),
+             vmax = hn::Add(hn::Max(hn::Max(v[0], v[1]), v[2]), rv);
     // Clamped in double first, so that the conversion to int cannot overflow.
-    const VD x0 = hn::Min(hn::Max(hn::Ceil(hn::Mul(hn::Sub(hn::Mul(hn::Add(umin, onev), Wv), onev), halfv)), zerov), Wv);
-    const VD x1 = hn::Max(hn::Min(hn::Floor(hn::Mul(hn::Sub(hn::Mul(hn::Add(umax, onev), Wv), onev), halfv)), hn::Sub(Wv, onev)), hn::Set(dd, -1.0));
-    const VD y0 = hn::Min(hn::Max(hn::Ceil(hn::Mul(hn::Sub(hn::Mul(hn::Sub(onev, vmax), Hv), onev), halfv)), zerov), Hv);
-    const VD y1 = hn::Max(hn::Min(hn::Floor(hn::Mul(hn::Sub(hn::Mul(hn::Sub(onev, vmin), Hv), onev), halfv)), hn::Sub(Hv, onev)), hn::Set(dd, -1.0));
+    const VD x0 = hn::Min(
+        hn::Max(hn::Ceil(hn::Mul(hn::Sub(hn::Mul(hn::Add(umin, onev), Wv), onev), halfv)), zerov), Wv);
+    const VD x1 = hn::Max(hn::Min(hn::Floor(hn::Mul(hn::Sub(hn::Mul(hn::Add(umax, onev), Wv), onev), halfv)),
+                                  hn::Sub(Wv, onev)),
+                          hn::Set(dd, -1.0));
+    const VD y0 = hn::Min(
+        hn::Max(hn::Ceil(hn::Mul(hn::Sub(hn::Mul(hn::Sub(onev, vmax), Hv), onev), halfv)), zerov), Hv);
+    const VD y1 = hn::Max(hn::Min(hn::Floor(hn::Mul(hn::Sub(hn::Mul(hn::Sub(onev, vmin), Hv), onev), halfv)),
+                                  hn::Sub(Hv, onev)),
+                          hn::Set(dd, -1.0));
     ok = hn::And(ok, hn::And(hn::Le(x0, x1), hn::Le(y0, y1)));
     hn::StoreU(hn::DemoteTo(d32, hn::IfThenElseZero(ok, x0)), d32, box.data() + j);
     hn::StoreU(hn::DemoteTo(d32, hn::IfThenElseZero(ok, y0)), d32, box.data() + (nf + Nd) + j);
-    hn::StoreU(hn::DemoteTo(d32, hn::IfThenElse(ok, x1, hn::Set(dd, -1.0))), d32, box.data() + 2 * (nf + Nd) + j);
+    hn::StoreU(hn::DemoteTo(d32, hn::IfThenElse(ok, x1, hn::Set(dd, -1.0))), d32,
+               box.data() + 2 * (nf + Nd) + j);
     hn::StoreU(hn::DemoteTo(d32, hn::IfThenElseZero(ok, y1)), d32, box.data() + 3 * (nf + Nd) + j);
   }
   const int32_t *bx0 = box.data(), *by0 = bx0 + (nf + Nd), *bx1 = by0 + (nf + Nd), *by1 = bx1 + (nf + Nd);
@@ -327,7 +340,8 @@ void SoftForward(const FaceList& faces, const RasterConstants& c, double* log_t,
   order.resize(nf);
   size_t total_area = 0;
   for (size_t j = 0; j < nf; ++j) {
-    total_area += static_cast<size_t>(std::max(0, bx1[j] - bx0[j] + 1)) * static_cast<size_t>(by1[j] - by0[j] + 1);
+    total_area +=
+        static_cast<size_t>(std::max(0, bx1[j] - bx0[j] + 1)) * static_cast<size_t>(by1[j] - by0[j] + 1);
     order[starts[bucket(j)]++] = static_cast<uint32_t>(j);
   }
   // After the scatter starts[a] is the end of bucket a.
@@ -415,8 +429,8 @@ void SoftForward(const FaceList& faces, const RasterConstants& c, double* log_t,
         ss.dy = hn::Floor(hn::Mul(hn::Add(M, half), hn::LoadU(d, sf.f.data() + kInvBw * sf.stride + at)));
         ss.dx = hn::NegMulAdd(ss.dy, bw, M);
         if (!Evaluate(cx, ss, hn::Lt(M, hn::LoadU(d, area + at)), res)) continue;
-        Commit(cx, res, lane_pixel(hn::LoadU(di, pix0 + at), ss.dy, ss.dx),
-               hn::LoadU(di, idx0 + at), hn::LoadU(di, idx1 + at), hn::LoadU(di, idx2 + at));
+        Commit(cx, res, lane_pixel(hn::LoadU(di, pix0 + at), ss.dy, ss.dx), hn::LoadU(di, idx0 + at),
+               hn::LoadU(di, idx1 + at), hn::LoadU(di, idx2 + at));
       }
     }
   }
@@ -429,7 +443,8 @@ void SoftForward(const FaceList& faces, const RasterConstants& c, double* log_t,
     edge_forms(f, du * xo + (1.0 / W - 1.0), 1.0 + dv * yo - 1.0 / H, du, dv, inv_r, e);
     cs.e = &e;
     if (!Evaluate(cx, cs, valid, res)) return;
-    Commit(cx, res, lane_pixel(hn::Set(di, yo * W + xo), cs.dy, cs.dx), hn::Set(di, f.idx[0]), hn::Set(di, f.idx[1]), hn::Set(di, f.idx[2]));
+    Commit(cx, res, lane_pixel(hn::Set(di, yo * W + xo), cs.dy, cs.dx), hn::Set(di, f.idx[0]),
+           hn::Set(di, f.idx[1]), hn::Set(di, f.idx[2]));
   };
   for (size_t j = small_end; j < nf; ++j) {
     RasterFace f;
@@ -484,8 +499,8 @@ void Finalize(size_t n, const double* log_t, double* alpha) {
 // The backward pass over the pairs, a vector of pairs at a time in double (the reference's formula,
 // soft_rasterize.cpp): the pixel's centre from its index, the endpoints gathered, the nearest point on
 // the segment recomputed; the four sums scattered one lane at a time (pairs share vertices).
-void Backward(const SoftPairs& q, int W, int H, const double* u_of, const double* v_of, const double* dL_dalpha,
-              const double* alpha, double* g_u, double* g_v) {
+void Backward(const SoftPairs& q, int W, int H, const double* u_of, const double* v_of,
+              const double* dL_dalpha, const double* alpha, double* g_u, double* g_v) {
   const hn::ScalableTag<double> d;
   const hn::Rebind<int32_t, decltype(d)> d32;
   const hn::RebindToSigned<decltype(d)> di;
