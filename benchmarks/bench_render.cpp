@@ -7,14 +7,22 @@
 // (pixel, face) pairs and the CPU time per pair of the whole forward + loss + backward. The environment
 // variable SHAPEKIT_SIMD_TARGET (e.g. AVX2) restricts the SIMD path to one instruction set: valgrind's
 // callgrind, which gives load-independent instruction counts, does not run AVX-512.
+// hard_silhouette / hard_face_buffer: the exact rasterizer on a procedural CAD-like car (a triangle soup of
+// about 3000 faces, interior parts included) from a generic view at each default stage's resolution: the
+// target silhouettes conversion fits (deform/deform_objective.h, projection included) and the face-id and
+// depth buffer of the outer-surface and evaluation renders. Counter: the CPU time per CAD face.
 #include <cstdlib>
+#include <random>
 
 #include <benchmark/benchmark.h>
 
+#include "libshape/deform/deform_objective.h"
 #include "libshape/deform/deform_to_template.h"
 #include "libshape/render/camera.h"
 #include "libshape/render/neg_iou_loss.h"
+#include "libshape/render/rasterize_faces.h"
 #include "libshape/render/soft_rasterize.h"
+#include "libshape/synth/procedural_car.h"
 #include "libshape/template/load_template.h"
 
 namespace {
@@ -66,5 +74,45 @@ void default_schedule_stage(benchmark::State& state) {
   run_forward_backward(state, stage.resolution, stage.sigma);
 }
 BENCHMARK(default_schedule_stage)->ArgsProduct({{0, 1, 2, 3}, {0, 1}})->Unit(benchmark::kMicrosecond);
+
+// The CAD in the unit box (longest side 1, centred), as conversion sees it.
+Eigen::MatrixXd normalized_cad(Eigen::MatrixXi& F) {
+  std::mt19937_64 rng(7);
+  shape::ProceduralCar car = shape::make_procedural_car(shape::CarBody::Sedan, "bench", rng);
+  const Eigen::RowVector3d lo = car.V.colwise().minCoeff(), hi = car.V.colwise().maxCoeff();
+  F = car.F;
+  return (car.V.rowwise() - 0.5 * (lo + hi)) / (hi - lo).maxCoeff();
+}
+
+void count_faces(benchmark::State& state, const Eigen::MatrixXi& F) {
+  state.counters["faces"] = static_cast<double>(F.rows());
+  state.counters["per_face"] = benchmark::Counter(static_cast<double>(F.rows()),
+                                                  benchmark::Counter::kIsIterationInvariantRate |
+                                                      benchmark::Counter::kInvert);
+}
+
+void hard_silhouette(benchmark::State& state) {
+  const int res = static_cast<int>(state.range(0));
+  Eigen::MatrixXi F;
+  const Eigen::MatrixXd V = normalized_cad(F);
+  const auto cam = shape::look_at_camera(2.732, 30, 45, 15.0);
+  for (auto _ : state) benchmark::DoNotOptimize(shape::hard_silhouette(V, F, cam, res).data());
+  count_faces(state, F);
+}
+BENCHMARK(hard_silhouette)->Arg(32)->Arg(64)->Arg(128)->Arg(256)->Unit(benchmark::kMicrosecond);
+
+void hard_face_buffer(benchmark::State& state) {
+  const int res = static_cast<int>(state.range(0));
+  Eigen::MatrixXi F;
+  const Eigen::MatrixXd P =
+      shape::project_to_pixels(normalized_cad(F), shape::look_at_camera(2.732, 30, 45, 15.0), res, res);
+  shape::FaceBuffer buf;
+  for (auto _ : state) {
+    shape::rasterize_faces(P, F, res, res, 1e-6, buf);
+    benchmark::DoNotOptimize(buf.face.data());
+  }
+  count_faces(state, F);
+}
+BENCHMARK(hard_face_buffer)->Arg(32)->Arg(64)->Arg(128)->Arg(256)->Unit(benchmark::kMicrosecond);
 
 }  // namespace

@@ -315,5 +315,34 @@ TEST(RasterizeFaces, RowSpansMatchTheWholeBoxReference) {
     EXPECT_EQ(buf.depth, ref.depth) << w << "×" << h;
     EXPECT_GT(ref.covered_count(), static_cast<size_t>(w * h / 2));  // a check with something in it
     EXPECT_EQ(shape::rasterize_faces(P, F, w, h).face, ref.face);
+    std::vector<double> mask(7, 0.5);  // overwritten, whatever its size and contents
+    shape::rasterize_coverage(P, F, w, h, 1e-6, mask);
+    std::vector<double> covered(ref.face.size());
+    for (size_t i = 0; i < covered.size(); ++i) covered[i] = ref.face[i] >= 0 ? 1.0 : 0.0;
+    EXPECT_EQ(mask, covered) << w << "×" << h;
   }
+}
+
+// The coverage is rasterize_faces' covered set also where that set is decided by the depth buffer: faces
+// behind or at the near plane, a face whose weights overflow (a sub-normal area), a vertex at NaN.
+TEST(RasterizeFaces, CoverageMatchesTheFaceBufferOnDegenerateFaces) {
+  Eigen::MatrixXd P(12, 3);
+  P << 2, 2, 1, 30, 3, 1, 10, 28, 1,            // an ordinary face
+      5, 5, -1, 20, 5, 2, 5, 20, 2,              // a vertex behind the eye
+      0, 0, 1, 1e-160, 0, 1, 0, 1e-160, 1,         // area 1e-320: 1/area overflows, the weights are NaN
+      std::nan(""), 4, 1, 12, 4, 1, 4, 12, 1;    // a NaN vertex
+  Eigen::MatrixXi F(5, 3);
+  F << 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 2, 1, 0;
+  for (const double near : {1e-6, 1.5}) {
+    const shape::FaceBuffer buf = shape::rasterize_faces(P, F, 32, 32, near);
+    std::vector<double> mask;
+    shape::rasterize_coverage(P, F, 32, 32, near, mask);
+    ASSERT_EQ(mask.size(), buf.face.size());
+    for (size_t i = 0; i < mask.size(); ++i) EXPECT_EQ(mask[i], buf.face[i] >= 0 ? 1.0 : 0.0) << i;
+    EXPECT_EQ(buf.covered_count() > 0, near < 1);
+  }
+  std::vector<double> mask;
+  EXPECT_THROW(shape::rasterize_coverage(P, F, 0, 32, 1e-6, mask), shape::Error);
+  F(1, 2) = 12;
+  EXPECT_THROW(shape::rasterize_coverage(P, F, 32, 32, 1e-6, mask), shape::Error);
 }

@@ -14,9 +14,8 @@ namespace shape {
 
 std::vector<double> hard_silhouette(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Camera& camera,
                                     int res) {
-  const FaceBuffer buf = rasterize_faces(project_to_pixels(V, camera, res, res), F, res, res);
-  std::vector<double> m(buf.face.size());
-  for (size_t i = 0; i < m.size(); ++i) m[i] = buf.face[i] >= 0 ? 1.0 : 0.0;
+  std::vector<double> m;
+  rasterize_coverage(project_to_pixels(V, camera, res, res), F, res, res, 1e-6, m);
   return m;
 }
 
