@@ -1,3 +1,5 @@
+#include <malloc.h>
+
 #include <cstdio>
 #include <iostream>
 #include <map>
@@ -30,6 +32,13 @@ Command::Command(std::string name, std::string description, Setup setup) {
 }  // namespace shapekit
 
 int main(int argc, char** argv) {
+  // Conversion allocates per-view images of up to half a megabyte, anew at every stage of every car. glibc
+  // serves blocks that size by mmap and unmaps them on free, so each one is paged in again, zero-filled by
+  // the kernel; kept in the heap instead, they are reused from car to car (docs/conversion.md measures the
+  // system time this saves). Free memory goes back to the system only once a gigabyte of it gathers at the
+  // heap's top.
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
   CLI::App app{
       "shapekit: turn vehicle CAD models into a compact, learnable 3D shape space (libshape " SHAPEKIT_VERSION
       ")"};
