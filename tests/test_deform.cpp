@@ -206,6 +206,14 @@ TEST(Adam, MatchesAScalarReferenceAndMinimizesAQuadratic) {
   EXPECT_NEAR(shape::cosine_decay_lr(0.01, 0.1, 1, 3), 0.0055, 1e-15);
 }
 
+TEST(DeformObjective, FlipLeftRightMirrorsEveryRow) {
+  const std::vector<double> image = {0, 1, 2, 3, 4, 5, 6, 7, 8};
+  EXPECT_EQ(shape::flip_left_right(image, 3), (std::vector<double>{2, 1, 0, 5, 4, 3, 8, 7, 6}));
+  EXPECT_EQ(shape::flip_left_right(shape::flip_left_right(image, 3), 3), image);
+  EXPECT_THROW(shape::flip_left_right(image, 2), shape::Error);
+  EXPECT_THROW(shape::flip_left_right(image, 0), shape::Error);
+}
+
 TEST(DeformObjective, GradientMatchesFiniteDifferences) {
   // A box CAD inside a coarse, jittered sphere: every term is active (silhouettes overlap partly, the
   // vertices lie outside the convex target, so the 3D term is smooth).

@@ -4,8 +4,10 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <random>
 #include <vector>
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -201,6 +203,74 @@ TEST(ClosestPointTree, NearestPointsHintsAndErrors) {
   MatrixXi bad(1, 3);
   bad << 0, 1, 4;
   EXPECT_THROW(shape::ClosestPointTree(V, bad), shape::Error);
+}
+
+namespace {
+
+// The nearest point of segment [a, b] to p.
+Eigen::Vector3d nearest_on_segment(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const double t = std::clamp((p - a).dot(b - a) / (b - a).squaredNorm(), 0.0, 1.0);
+  return a + t * (b - a);
+}
+
+// The nearest point of triangle abc to p the obvious way: p's projection onto the plane when it falls
+// inside (all three sub-triangle orientations agree with the face's), else the nearest of the edges'.
+Eigen::Vector3d nearest_on_triangle_reference(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                              const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  const Eigen::Vector3d n = (b - a).cross(c - a);
+  const Eigen::Vector3d x = p - (p - a).dot(n) / n.squaredNorm() * n;
+  if ((b - a).cross(x - a).dot(n) >= 0 && (c - b).cross(x - b).dot(n) >= 0 && (a - c).cross(x - c).dot(n) >= 0)
+    return x;
+  Eigen::Vector3d best = nearest_on_segment(p, a, b);
+  for (const Eigen::Vector3d& q : {nearest_on_segment(p, b, c), nearest_on_segment(p, c, a)})
+    if ((q - p).squaredNorm() < (best - p).squaredNorm()) best = q;
+  return best;
+}
+
+}  // namespace
+
+// The hierarchy's answer against a search over every triangle: a soup of random triangles (slivers,
+// near-duplicates, far outliers among them), queries near it, on it, far from it, with hints on the surface,
+// off it and nearer than any triangle. Distances agree to rounding; the points too, but for ties.
+TEST(ClosestPointTree, MatchesABruteForceSearch) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), small(-0.05, 0.05);
+  const int n = 700;
+  MatrixXd V(3 * n, 3);
+  MatrixXi F(n, 3);
+  for (int f = 0; f < n; ++f) {
+    const Eigen::RowVector3d c(u(rng), u(rng), u(rng));
+    for (int k = 0; k < 3; ++k) V.row(3 * f + k) = c + Eigen::RowVector3d(small(rng), small(rng), small(rng));
+    if (f % 7 == 0) V.row(3 * f + 2) = V.row(3 * f) + 1e-4 * (V.row(3 * f + 1) - V.row(3 * f));  // a sliver
+    if (f % 50 == 0) V.row(3 * f) *= 30;                                                          // long, far
+    F.row(f) << 3 * f, 3 * f + 1, 3 * f + 2;
+  }
+  const shape::ClosestPointTree tree(V, F);
+  ASSERT_EQ(tree.triangles(), n);
+  int checked = 0;
+  for (int i = 0; i < 600; ++i) {
+    const double scale = i % 3 == 0 ? 1.0 : i % 3 == 1 ? 0.1 : 20.0;
+    const Eigen::Vector3d q(scale * u(rng), scale * u(rng), scale * u(rng));
+    Eigen::Vector3d ref;
+    double ref_d2 = std::numeric_limits<double>::infinity();
+    for (int f = 0; f < n; ++f) {
+      const Eigen::Vector3d p = nearest_on_triangle_reference(q, V.row(3 * f).transpose(),
+                                                              V.row(3 * f + 1).transpose(), V.row(3 * f + 2).transpose());
+      if ((p - q).squaredNorm() < ref_d2) ref_d2 = (p - q).squaredNorm(), ref = p;
+    }
+    const double tol = 1e-12 * (1 + q.norm());
+    const Eigen::Vector3d on_surface = tree.closest_point(q + Eigen::Vector3d(0.01, -0.02, 0.01));
+    for (const Eigen::Vector3d& p : {tree.closest_point(q), tree.closest_point(q, on_surface),
+                                     tree.closest_point(q, q + Eigen::Vector3d(1e-9, 0, 0)),  // off, nearer
+                                     tree.closest_point(q, Eigen::Vector3d(50, 50, 50))}) {
+      EXPECT_NEAR((p - q).norm(), std::sqrt(ref_d2), tol) << i;
+      EXPECT_LT((p - ref).norm(), 1e-9 * (1 + q.norm())) << i;
+    }
+    EXPECT_NEAR(tree.distance(q), std::sqrt(ref_d2), tol);
+    ++checked;
+  }
+  EXPECT_EQ(checked, 600);
+  EXPECT_TRUE(tree.closest_point(Eigen::Vector3d(std::nan(""), 0, 0)).array().isNaN().all());
 }
 
 // --- evaluate_conversion ---------------------------------------------------------------------------------

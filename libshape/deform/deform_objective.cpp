@@ -1,6 +1,7 @@
 #include "libshape/deform/deform_objective.h"
 
 #include <cmath>
+#include <iterator>
 #include <string>
 #include <utility>
 
@@ -22,9 +23,10 @@ std::vector<double> hard_silhouette(const Eigen::MatrixXd& V, const Eigen::Matri
 std::vector<double> flip_left_right(const std::vector<double>& image, int res) {
   if (res < 1 || image.size() != static_cast<size_t>(res) * res)
     throw Error("flip_left_right: the image is not " + std::to_string(res) + "² pixels");
-  std::vector<double> out(image.size());
-  for (size_t r = 0; r < static_cast<size_t>(res); ++r)
-    for (size_t c = 0; c < static_cast<size_t>(res); ++c) out[r * res + c] = image[r * res + (res - 1 - c)];
+  std::vector<double> out;
+  out.reserve(image.size());  // filled row by row: no zero fill first
+  for (auto row = image.begin(); row != image.end(); row += res)
+    out.insert(out.end(), std::make_reverse_iterator(row + res), std::make_reverse_iterator(row));
   return out;
 }
 

@@ -1,7 +1,11 @@
 #pragma once
-// Nearest points on a fixed triangle mesh or soup (CGAL's AABB tree, exact point-to-triangle queries), for
-// the evaluation's surface distances (eval/point_mesh_distance.h) and the conversion's 3D surface term
-// (deform/surface_attraction.h). Built once; queries are read-only and may run concurrently.
+// Nearest points on a fixed triangle mesh or soup, for the evaluation's surface distances
+// (eval/point_mesh_distance.h), the conversion's 3D surface term (deform/surface_attraction.h) and the
+// sagittal plane's mirror distances (mesh/sagittal_plane.h). A bounding-volume hierarchy (median splits,
+// four triangles a leaf) searched nearer child first, with exact point-to-triangle nearest points in double;
+// tests/test_eval.cpp checks it against a brute-force search with CGAL's point-triangle distance. CGAL's
+// AABB tree did the same before, about twice as slowly (docs/conversion.md). Built once; queries are
+// read-only and may run concurrently.
 #include <memory>
 #include <vector>
 
@@ -12,7 +16,7 @@ namespace shape {
 class ClosestPointTree {
  public:
   // Indexes the triangles of (V, F), only those with use_face[f] true when use_face is non-empty. Zero-area
-  // faces are skipped: they add no surface and CGAL's point-to-triangle distance needs a proper triangle.
+  // faces are skipped: they add no surface, and the point-to-triangle formula divides by the area.
   // `what` names the caller in error messages.
   // Throws shape::Error when V or F does not have 3 columns, an index is out of range, use_face is neither
   // empty nor of size F.rows(), or no face of positive area remains.
@@ -22,10 +26,11 @@ class ClosestPointTree {
   ClosestPointTree(ClosestPointTree&&) noexcept;
   ClosestPointTree& operator=(ClosestPointTree&&) noexcept;
 
-  // The point of the indexed surface nearest to q.
+  // The point of the indexed surface nearest to q; of several at the same distance, the one found first.
+  // NaN (all three coordinates) for a non-finite q, or one whose squared distance overflows.
   Eigen::Vector3d closest_point(const Eigen::Vector3d& q) const;
   // The same, starting the search from `hint` (any point; the previous answer for a slowly moving query
-  // makes the search cheaper). The answer does not depend on the hint.
+  // bounds the search and makes it cheaper). The answer does not depend on the hint but for ties.
   Eigen::Vector3d closest_point(const Eigen::Vector3d& q, const Eigen::Vector3d& hint) const;
   double distance(const Eigen::Vector3d& q) const;
   int triangles() const;
