@@ -13,9 +13,8 @@ double neg_iou_loss(const std::vector<double>& alpha, const std::vector<double>&
   uni += 1e-6;
   if (dL_dalpha) {
     dL_dalpha->resize(alpha.size());
-    const double s = gradient_scale / (uni * uni);
-    for (size_t i = 0; i < alpha.size(); ++i)
-      (*dL_dalpha)[i] = -(target[i] * uni - inter * (1 - target[i])) * s;
+    detail::iou_gradient_simd(alpha.size(), target.data(), inter, uni, gradient_scale / (uni * uni),
+                              dL_dalpha->data());
   }
   return 1.0 - inter / uni;
 }

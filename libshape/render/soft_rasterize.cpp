@@ -48,6 +48,21 @@ void project(const Eigen::MatrixXd& V, const Camera& cam, bool with_jacobian, Pr
   }
 }
 
+// Per thread and reused (the optimization renders thousands of views, several at once). Behind calls: GCC
+// otherwise recomputes a thread_local's address (a call, in a shared library) at its uses in loops.
+[[gnu::noinline]] Projection& forward_projection() {
+  thread_local Projection p;
+  return p;
+}
+struct BackwardScratch {
+  Projection projection;
+  Eigen::MatrixXd g_uv;
+};
+[[gnu::noinline]] BackwardScratch& backward_scratch() {
+  thread_local BackwardScratch s;
+  return s;
+}
+
 }  // namespace
 
 namespace detail {
@@ -171,9 +186,9 @@ SoftSilhouette soft_rasterize(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F
 void soft_rasterize(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Camera& camera,
                     const SoftRasterSettings& s, SoftSilhouette& out) {
   check_inputs(V, F, s);
-  // Per thread, reused: the optimization renders thousands of views, several at once.
-  thread_local Projection P;
+  Projection& P = forward_projection();
   project(V, camera, false, P);
+  out.vertices = V.rows();
   out.width = s.width;
   out.height = s.height;
   out.path = s.path;
@@ -218,15 +233,15 @@ void accumulate_soft_rasterize_backward(const Eigen::MatrixXd& V, const Camera& 
     throw Error("accumulate_soft_rasterize_backward: dL/dA must have one value per pixel");
   if (dL_dV.rows() != V.rows() || dL_dV.cols() != 3)
     throw Error("accumulate_soft_rasterize_backward: dL/dV must be n×3");
-  thread_local Projection P;
-  thread_local Eigen::MatrixXd g_uv;
+  if (V.rows() != forward.vertices)
+    throw Error("accumulate_soft_rasterize_backward: V does not match the forward pass");
+  BackwardScratch& scratch = backward_scratch();
+  Projection& P = scratch.projection;
+  Eigen::MatrixXd& g_uv = scratch.g_uv;
   project(V, camera, true, P);
   const SoftPairs& q = forward.pairs;
   const int W = forward.width, H = forward.height;
   g_uv.setZero(V.rows(), 2);
-  for (size_t j = 0; j < q.count; ++j)
-    if (q.a[j] >= V.rows() || q.b[j] >= V.rows())
-      throw Error("accumulate_soft_rasterize_backward: V does not match the forward pass");
   if (forward.path == SoftRasterPath::Simd) {
     detail::soft_backward_simd(q, dL_dalpha.data(), forward.alpha.data(), g_uv.data(), g_uv.data() + V.rows());
   } else {

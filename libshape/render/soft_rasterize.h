@@ -60,6 +60,7 @@ struct SoftPairs {
 };
 
 struct SoftSilhouette {
+  Eigen::Index vertices = 0;                   // rows of the V it was rendered from
   int width = 0, height = 0;
   std::vector<double> alpha;                   // A_i, row-major, row 0 at the top (as rasterize_faces)
   std::vector<double> log_transmittance;       // log(1 − A_i)
@@ -79,7 +80,8 @@ void soft_rasterize(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Ca
 
 // Backward pass of soft_rasterize: given dL/dA (one value per pixel) and the forward result for the same
 // V, camera and settings, ADDS dL/dV (n×3, through the perspective projection) to `dL_dV`, which must
-// be n×3. Throws shape::Error when the sizes disagree.
+// be n×3. Throws shape::Error when the sizes disagree (V's rows and the forward pass's, dL/dA and the pixels,
+// dL/dV and V).
 void accumulate_soft_rasterize_backward(const Eigen::MatrixXd& V, const Camera& camera,
                                         const SoftSilhouette& forward, const std::vector<double>& dL_dalpha,
                                         Eigen::MatrixXd& dL_dV);

@@ -259,6 +259,18 @@ constexpr int kSmallArea = 64, kSmallSide = 16;
 constexpr size_t kBlock = 16;
 static_assert(kBlock % HWY_LANES(float) == 0, "a block is a whole number of vectors");
 
+// The forward pass's buffers, per thread and reused. Behind a call: in a shared library GCC otherwise
+// recomputes a thread_local's address (a call to __tls_get_addr) at many of its uses in the loops.
+struct Scratch {
+  std::vector<int32_t> box;  // per face: x0, y0, x1, y1 (x1 < x0: no box)
+  std::vector<uint32_t> order;
+  SmallFaces sf;
+};
+HWY_NOINLINE Scratch& forward_scratch() {
+  thread_local Scratch s;
+  return s;
+}
+
 void SoftForward(const FaceList& faces, const RasterConstants& c, double* log_t, SoftPairs& pairs) {
   using D = hn::ScalableTag<float>;
   using V = hn::Vec<D>;
@@ -284,10 +296,10 @@ void SoftForward(const FaceList& faces, const RasterConstants& c, double* log_t,
   const V q_x = hn::Set(d, static_cast<float>(du * inv_r)), q_y = hn::Set(d, static_cast<float>(dv * inv_r));
   const V iota = hn::Iota(d, 0.0f), half = hn::Set(d, 0.5f);
   LaneResults<D> res;
-  thread_local std::vector<int32_t> box;  // per face: x0, y0, x1, y1 (x1 < x0: no box)
-  thread_local std::vector<uint32_t> order;
-  thread_local std::vector<RasterFace> large;
-  thread_local SmallFaces sf;
+  Scratch& scratch = forward_scratch();
+  std::vector<int32_t>& box = scratch.box;
+  std::vector<uint32_t>& order = scratch.order;
+  SmallFaces& sf = scratch.sf;
   const size_t nf = faces.count;
 
   // Every face's widened pixel box, as setup_face computes it (the same double operations), a vector of
@@ -581,6 +593,18 @@ void IouSums(size_t n, const double* alpha, const double* target, double& inter,
   }
 }
 
+void IouGradient(size_t n, const double* target, double inter, double uni, double s, double* out) {
+  const hn::ScalableTag<double> d;
+  const size_t N = hn::Lanes(d);
+  const auto one = hn::Set(d, 1.0), I = hn::Set(d, inter), U = hn::Set(d, uni), S = hn::Set(d, s);
+  size_t i = 0;
+  for (; i + N <= n; i += N) {
+    const auto t = hn::LoadU(d, target + i);
+    hn::StoreU(hn::Neg(hn::Mul(hn::Sub(hn::Mul(t, U), hn::Mul(I, hn::Sub(one, t))), S)), d, out + i);
+  }
+  for (; i < n; ++i) out[i] = -(target[i] * uni - inter * (1 - target[i])) * s;
+}
+
 }  // namespace HWY_NAMESPACE
 }  // namespace shape::detail
 HWY_AFTER_NAMESPACE();
@@ -597,10 +621,11 @@ struct Kernels {
   decltype(&N_SSSE3::Finalize) finalize;
   decltype(&N_SSSE3::IouSums) iou_sums;
   decltype(&N_SSSE3::Backward) backward;
+  decltype(&N_SSSE3::IouGradient) iou_gradient;
 };
 
 // Best first. The CPU features each Highway target assumes (hwy/targets.cc).
-#define SHAPE_KERNELS(ns) &ns::SoftForward, &ns::Finalize, &ns::IouSums, &ns::Backward
+#define SHAPE_KERNELS(ns) &ns::SoftForward, &ns::Finalize, &ns::IouSums, &ns::Backward, &ns::IouGradient
 const Kernels kKernels[] = {
 #if HWY_TARGETS & HWY_AVX3
     {"AVX3",
@@ -673,6 +698,10 @@ void iou_sums_simd(size_t n, const double* alpha, const double* target, double& 
 void soft_backward_simd(const SoftPairs& pairs, const double* dL_dalpha, const double* alpha, double* g_u,
                         double* g_v) {
   kernels().backward(pairs, dL_dalpha, alpha, g_u, g_v);
+}
+
+void iou_gradient_simd(size_t n, const double* target, double inter, double uni, double s, double* out) {
+  kernels().iou_gradient(n, target, inter, uni, s, out);
 }
 
 void reserve_pairs(SoftPairs& p, size_t size, SoftRasterPath path) {

@@ -61,6 +61,9 @@ void soft_backward_simd(const SoftPairs& pairs, const double* dL_dalpha, const d
 // Σ A·T and Σ (A + T − A·T) over n pixels.
 void iou_sums_simd(size_t n, const double* alpha, const double* target, double& inter, double& uni);
 
+// out_i = −(T_i·U − I·(1 − T_i))·s over n pixels (neg_iou_loss's gradient, I and U its sums).
+void iou_gradient_simd(size_t n, const double* target, double inter, double uni, double s, double* out);
+
 // Makes sure the arrays of `pairs` that `path` fills hold at least `size` entries.
 void reserve_pairs(SoftPairs& pairs, size_t size, SoftRasterPath path);
 
