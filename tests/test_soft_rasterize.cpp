@@ -169,6 +169,46 @@ TEST(SoftRasterize, SimdPathMatchesScalarReference) {
   }
 }
 
+// AVX2 and AVX-512 (the targets with FMA) lay the lanes' work out in the same 16-lane blocks, so they give
+// the same silhouette, pairs, loss gradient and vertex gradient bit for bit (docs/conversion.md, "Speed,
+// fourth round"); a conversion then writes the same .obj with either.
+TEST(SoftRasterize, FmaTargetsAgreeBitForBit) {
+  std::vector<std::string> fma;
+  for (const std::string& t : shape::soft_raster_simd_targets())
+    if (t == "AVX2" || t == "AVX3") fma.push_back(t);
+  if (fma.size() < 2) GTEST_SKIP() << "this CPU does not run both AVX2 and AVX-512";
+  Eigen::MatrixXd V;
+  Eigen::MatrixXi F;
+  shape::make_spherified_cube(15, V, F);
+  V.col(0) *= 0.4;
+  V.col(1) *= 0.3;
+  const auto cam = shape::look_at_camera(2.732, 30, 45, 15.0);
+  for (const SoftRasterSettings& s : std::vector<SoftRasterSettings>{
+           {32, 32, 1e-4, 1e-4}, {256, 256, 1e-6, 1e-4}, {37, 29, 4e-4, 1e-4}, {64, 64, 1e-2, 1e-4}}) {
+    SCOPED_TRACE(std::to_string(s.width) + "×" + std::to_string(s.height) + " σ " + std::to_string(s.sigma));
+    std::vector<double> T(static_cast<size_t>(s.width) * s.height);
+    for (size_t i = 0; i < T.size(); ++i) T[i] = (i / 7) % 3 == 0 ? 1.0 : 0.25 * (i % 5);
+    std::vector<shape::SoftSilhouette> sil;
+    std::vector<std::vector<double>> dA;
+    std::vector<Eigen::MatrixXd> g;
+    for (const std::string& target : fma) {
+      shape::restrict_soft_raster_simd_target(target);
+      sil.push_back(shape::soft_rasterize(V, F, cam, s));
+      dA.emplace_back();
+      shape::neg_iou_loss(sil.back().alpha, T, &dA.back(), 0.5);
+      g.push_back(Eigen::MatrixXd::Zero(V.rows(), 3));
+      shape::accumulate_soft_rasterize_backward(V, cam, sil.back(), dA.back(), g.back());
+    }
+    shape::restrict_soft_raster_simd_target("");
+    ASSERT_GT(sil[0].pairs.count, 1000u);
+    EXPECT_EQ(sil[0].alpha, sil[1].alpha);
+    EXPECT_EQ(sil[0].log_transmittance, sil[1].log_transmittance);
+    EXPECT_EQ(sil[0].pairs.count, sil[1].pairs.count);
+    EXPECT_EQ(dA[0], dA[1]);
+    EXPECT_TRUE((g[0].array() == g[1].array()).all()) << "largest difference " << (g[0] - g[1]).cwiseAbs().maxCoeff();
+  }
+}
+
 TEST(SoftRasterize, SaturatedPixelsStayFiniteWithZeroGradient) {
   // Fifty copies of a large triangle: inside, every D ≈ 1 and the product underflows.
   Eigen::MatrixXd V(3, 3);
