@@ -56,7 +56,7 @@ void project(const Eigen::MatrixXd& V, const Camera& cam, bool with_jacobian, Pr
 }
 struct BackwardScratch {
   Projection projection;
-  Eigen::MatrixXd g_uv;
+  Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor> g_uv;  // dL/d(u, v) per vertex
 };
 [[gnu::noinline]] BackwardScratch& backward_scratch() {
   thread_local BackwardScratch s;
@@ -237,13 +237,13 @@ void accumulate_soft_rasterize_backward(const Eigen::MatrixXd& V, const Camera& 
     throw Error("accumulate_soft_rasterize_backward: V does not match the forward pass");
   BackwardScratch& scratch = backward_scratch();
   Projection& P = scratch.projection;
-  Eigen::MatrixXd& g_uv = scratch.g_uv;
+  auto& g_uv = scratch.g_uv;
   project(V, camera, true, P);
   const SoftPairs& q = forward.pairs;
   const int W = forward.width, H = forward.height;
   g_uv.setZero(V.rows(), 2);
   if (forward.path == SoftRasterPath::Simd) {
-    detail::soft_backward_simd(q, dL_dalpha.data(), forward.alpha.data(), g_uv.data(), g_uv.data() + V.rows());
+    detail::soft_backward_simd(q, dL_dalpha.data(), forward.alpha.data(), g_uv.data());
   } else {
     for (size_t j = 0; j < q.count; ++j) {
       // dL/dd² = dL/dA · (1 − A) · D·δ/σ; 1 − A from A rather than as exp(log(1 − A)) saves an exp per

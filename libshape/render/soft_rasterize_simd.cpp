@@ -525,9 +525,9 @@ void Finalize(size_t n, const double* log_t, double* alpha) {
 }
 
 // The backward pass over the pairs, a vector of pairs at a time in double (the reference's formula,
-// soft_rasterize.cpp, from the nearest point the forward pass stored); the four sums scattered one lane at a
-// time (pairs share vertices).
-void Backward(const SoftPairs& q, const double* dL_dalpha, const double* alpha, double* g_u, double* g_v) {
+// soft_rasterize.cpp, from the nearest point the forward pass stored); the sums scattered a vertex's (u, v)
+// at a time, one lane after the other (pairs share vertices).
+void Backward(const SoftPairs& q, const double* dL_dalpha, const double* alpha, double* g_uv) {
   const hn::ScalableTag<double> d;
   const hn::Rebind<int32_t, decltype(d)> d32;
   const hn::Rebind<float, decltype(d)> df;
@@ -535,8 +535,7 @@ void Backward(const SoftPairs& q, const double* dL_dalpha, const double* alpha, 
   using V = hn::Vec<decltype(d)>;
   const size_t N = hn::Lanes(d);
   const V one = hn::Set(d, 1.0), scale = hn::Set(d, -2.0 * q.scale);
-  alignas(64) double cax[HWY_LANES(double)], cay[HWY_LANES(double)], cbx[HWY_LANES(double)],
-      cby[HWY_LANES(double)];
+  alignas(64) double ca[2 * HWY_LANES(double)], cb[2 * HWY_LANES(double)];
   alignas(64) float t_tail[HWY_LANES(double)], x_tail[HWY_LANES(double)], y_tail[HWY_LANES(double)];
   alignas(64) int32_t p_tail[HWY_LANES(double)];
   for (size_t j = 0; j < q.count; j += N) {
@@ -556,14 +555,14 @@ void Backward(const SoftPairs& q, const double* dL_dalpha, const double* alpha, 
                         scale);
     const V t = hn::PromoteTo(d, hn::LoadU(df, pt));
     const V rx = hn::PromoteTo(d, hn::LoadU(df, px)), ry = hn::PromoteTo(d, hn::LoadU(df, py));
-    const V ca = hn::Mul(g, hn::Sub(one, t)), cb = hn::Mul(g, t);
-    hn::Store(hn::Mul(ca, rx), d, cax);
-    hn::Store(hn::Mul(ca, ry), d, cay);
-    hn::Store(hn::Mul(cb, rx), d, cbx);
-    hn::Store(hn::Mul(cb, ry), d, cby);
-    for (size_t l = 0; l < m; ++l) {
-      g_u[pa[l]] += cax[l], g_v[pa[l]] += cay[l];
-      g_u[pb[l]] += cbx[l], g_v[pb[l]] += cby[l];
+    const V ga = hn::Mul(g, hn::Sub(one, t)), gb = hn::Mul(g, t);
+    hn::StoreInterleaved2(hn::Mul(ga, rx), hn::Mul(ga, ry), d, ca);
+    hn::StoreInterleaved2(hn::Mul(gb, rx), hn::Mul(gb, ry), d, cb);
+    for (size_t l = 0; l < m; ++l) {  // each vertex's two adjacent sums: one 2-lane add
+      double* a = g_uv + 2 * pa[l];
+      a[0] += ca[2 * l], a[1] += ca[2 * l + 1];
+      double* b = g_uv + 2 * pb[l];
+      b[0] += cb[2 * l], b[1] += cb[2 * l + 1];
     }
   }
 }
@@ -695,9 +694,8 @@ void iou_sums_simd(size_t n, const double* alpha, const double* target, double& 
   kernels().iou_sums(n, alpha, target, inter, uni);
 }
 
-void soft_backward_simd(const SoftPairs& pairs, const double* dL_dalpha, const double* alpha, double* g_u,
-                        double* g_v) {
-  kernels().backward(pairs, dL_dalpha, alpha, g_u, g_v);
+void soft_backward_simd(const SoftPairs& pairs, const double* dL_dalpha, const double* alpha, double* g_uv) {
+  kernels().backward(pairs, dL_dalpha, alpha, g_uv);
 }
 
 void iou_gradient_simd(size_t n, const double* target, double inter, double uni, double s, double* out) {

@@ -51,12 +51,11 @@ void soft_forward_simd(const FaceList& faces, const RasterConstants& c, double* 
 // alpha = −expm1(log_t), 0 where log_t = 0 (n pixels).
 void soft_finalize_simd(size_t n, const double* log_t, double* alpha);
 
-// Adds, for every pair of the SIMD forward pass, ∂L/∂(u, v) of its segment's endpoints to g_u, g_v (one
-// entry per vertex), from the nearest point the forward pass stored (SoftPairs), with
+// Adds, for every pair of the SIMD forward pass, ∂L/∂(u, v) of its segment's endpoints to g_uv (u, v of
+// vertex i at 2i, 2i + 1), from the nearest point the forward pass stored (SoftPairs), with
 // ∂L/∂d² = dL/dA · (1 − A) · w (accumulate_soft_rasterize_backward's formula), in double.
 // dL_dalpha, alpha: one value per pixel.
-void soft_backward_simd(const SoftPairs& pairs, const double* dL_dalpha, const double* alpha, double* g_u,
-                        double* g_v);
+void soft_backward_simd(const SoftPairs& pairs, const double* dL_dalpha, const double* alpha, double* g_uv);
 
 // Σ A·T and Σ (A + T − A·T) over n pixels.
 void iou_sums_simd(size_t n, const double* alpha, const double* target, double& inter, double& uni);
