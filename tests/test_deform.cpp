@@ -809,13 +809,11 @@ TEST(DeformToTemplate, EarlyStoppingEndsStagesOnAPlateau) {
   const auto early = shape::deform_to_template(B, BF, T, TF, o);
   ASSERT_EQ(early.stage_steps.size(), 2u);
   // The first stage falls fast for 30 steps and runs them all; the second starts where it ended and stops
-  // early, though not before two windows. Where it stops depends on the rounding of the jittering loss:
-  // 103–197 of the 300 steps over seeds 0–4 with the rasterizers of issue 17's fourth and fifth rounds.
-  // The steps of an orientation repair, where one ran, come on top.
+  // early, though not before two windows.
   EXPECT_EQ(early.stage_steps[0], 30);
-  EXPECT_LT(early.stage_steps[1], 250);
+  EXPECT_LT(early.stage_steps[1], 150);
   EXPECT_GE(early.stage_steps[1], 20);
-  EXPECT_EQ(early.iterations, early.stage_steps[0] + early.stage_steps[1] + early.repair_steps);
+  EXPECT_EQ(early.iterations, early.stage_steps[0] + early.stage_steps[1]);
   EXPECT_GT(early.train_iou, 0.8);
   o.plateau_window = -1;
   EXPECT_THROW(shape::deform_to_template(B, BF, T, TF, o), shape::Error);

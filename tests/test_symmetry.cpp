@@ -352,12 +352,11 @@ TEST(DeformToTemplate, SymmetricConversionIsExactlyMirrorSymmetric) {
 // short conversion of the lopsided box as shapekit 6809297 (main before this change) wrote it (with the
 // orientation barrier and repair and the thin-part weights, which came later, turned off: the short stages
 // end below repeat_below_iou, so the thin-part weights would apply), and the option recorded in the sidecar
-// either way. The sum is that of the float SIMD rasterizer whose backward pass takes the forward's nearest
-// point (issue 17, fifth round), bit-identical on AVX2 and AVX-512 (CPUs without FMA round differently); with
-// 6809297's double-precision rasterizer it was (36.095401354613266, −1.7560646734522156, −122.84543821404554),
-// with the fourth round's float forward and double backward (22.921109583095948, −5.3107760026785353,
-// −116.61439850074731); the same run's train IoU 0.8556, 0.8573 and 0.8569 now: the rounding moves the
-// vertices along the surface, where the silhouettes do not hold them, not the fit.
+// either way. The sum is that of the float SIMD rasterizer (issue 17, fourth round), bit-identical on AVX2
+// and AVX-512 (CPUs without FMA round differently); with 6809297's double-precision rasterizer it was
+// (36.095401354613266, −1.7560646734522156, −122.84543821404554), the same run's train IoU 0.8556 against
+// 0.8573 now: the float rounding moves the vertices along the surface, where the silhouettes do not hold
+// them, not the fit.
 TEST(DeformCli, NoSymmetryGivesTheOldResultAndTheSettingIsRecorded) {
   shape::test::TempDir dir("symmetry");
   Eigen::MatrixXd B;
@@ -379,7 +378,7 @@ TEST(DeformCli, NoSymmetryGivesTheOldResultAndTheSettingIsRecorded) {
   shape::read_mesh(dir / "off" / "box.obj", V, F);
   std::cout.precision(17);
   std::cout << "--no-symmetry vertex sum: " << V.colwise().sum() << "\n";
-  const Eigen::RowVector3d expected(32.893710423771743, -1.7229551944490291, -119.87662519048267);
+  const Eigen::RowVector3d expected(22.921109583095948, -5.3107760026785353, -116.61439850074731);
   const std::string simd =
       shape::soft_raster_simd_targets().empty() ? "" : shape::soft_raster_simd_targets()[0];
   if (simd == "AVX2" || simd == "AVX3")

@@ -112,8 +112,7 @@ void soft_forward_scalar(const detail::RasterFace* faces, size_t count, const de
   for (size_t j = 0; j < count; ++j) {
     const detail::RasterFace& pf = faces[j];
     detail::reserve_pairs(
-        pairs, n + static_cast<size_t>(pf.x1 - pf.x0 + 1) * static_cast<size_t>(pf.y1 - pf.y0 + 1),
-        SoftRasterPath::Scalar);
+        pairs, n + static_cast<size_t>(pf.x1 - pf.x0 + 1) * static_cast<size_t>(pf.y1 - pf.y0 + 1));
     for (int y = pf.y0; y <= pf.y1; ++y) {
       const double v = 1.0 - (2.0 * y + 1.0) / H;
       for (int x = pf.x0; x <= pf.x1; ++x) {
@@ -243,7 +242,8 @@ void accumulate_soft_rasterize_backward(const Eigen::MatrixXd& V, const Camera& 
   const int W = forward.width, H = forward.height;
   g_uv.setZero(V.rows(), 2);
   if (forward.path == SoftRasterPath::Simd) {
-    detail::soft_backward_simd(q, dL_dalpha.data(), forward.alpha.data(), g_uv.data());
+    detail::soft_backward_simd(q, W, H, P.uv.data(), P.uv.data() + V.rows(), dL_dalpha.data(),
+                               forward.alpha.data(), g_uv.data());
   } else {
     for (size_t j = 0; j < q.count; ++j) {
       // dL/dd² = dL/dA · (1 − A) · D·δ/σ; 1 − A from A rather than as exp(log(1 − A)) saves an exp per

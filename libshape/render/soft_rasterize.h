@@ -44,19 +44,13 @@ struct SoftRasterSettings {
 };
 
 // The (pixel, face) pairs that were not culled, as the backward pass replays them, structure of arrays:
-// `count` entries (the arrays may be longer; the rest is scratch). For pair q: the pixel and the nearest
-// edge's endpoints a, b (vertex indices); then what the backward pass needs of the nearest point
-// n = a + t (b − a), whose gradient is ∂d²/∂a = −2 (1 − t)(p − n), ∂d²/∂b = −2 t (p − n):
-//  - the scalar path: w = D·δ/σ (D = sigmoid(x), x = δ d²/σ, so ∂A/∂d² = (1 − A)·w) in double; the
-//    backward pass recomputes n from the projected vertices;
-//  - the SIMD path: the forward pass's own n, in float: t and (rx, ry) = D·δ·(p − n)/r, with the
-//    per-view factor `scale` = r/σ (r the cut-off radius), so w·(p − n) = scale·(rx, ry).
+// `count` entries (the arrays may be longer; the rest is scratch). For pair q: the pixel, the nearest edge's
+// endpoints a, b (vertex indices) and w = D·δ/σ (D = sigmoid(x), x = δ d²/σ, so ∂A/∂d² = (1 − A)·w). The
+// backward pass recomputes the nearest point on segment ab from the projected vertices.
 struct SoftPairs {
   size_t count = 0;
   std::vector<int> pixel, a, b;
-  std::vector<double> w;            // scalar path
-  std::vector<float> t, rx, ry;     // SIMD path
-  double scale = 0;                 // SIMD path
+  std::vector<double> w;
 };
 
 struct SoftSilhouette {

@@ -44,11 +44,10 @@ struct Context {
   size_t n;
 };
 
-// One vector's results: per kept lane log(1 − D) (delta), D·δ (signed), the nearest edge (0, 1, 2) and the
-// nearest point on it: its position t along the edge and the pixel minus it, (rx, ry), in units of r.
+// One vector's results: per kept lane log(1 − D) (delta), D·δ (signed) and the nearest edge (0, 1, 2).
 template <class D>
 struct LaneResults {
-  hn::Vec<D> delta, Dsig, edge, t, rx, ry;
+  hn::Vec<D> delta, Dsig, edge;
   hn::Mask<D> touched, keep;  // lanes whose pixel sum changes (kept or deep); lanes that are a pair
 };
 
@@ -82,21 +81,15 @@ HWY_INLINE bool Evaluate(const Context<D>& cx, const Src& src, hn::Mask<D> valid
   auto keep = hn::FirstN(d, 0);
   if (!hn::AllFalse(d, rest)) {
     // Squared distance to each edge segment; the nearest of the three is the nearest boundary point, inside
-    // or outside. The backward pass takes that point as it is here.
+    // or outside. (The backward pass recomputes that point in double.)
     V best = hn::Set(d, HUGE_VALF);
     for (int k = 0; k < 3; ++k) {
       const V t = hn::Min(hn::Max(src.t(k), cx.zero), cx.one);
       const V rx = hn::NegMulAdd(t, src.ex(k), src.qx(k)), ry = hn::NegMulAdd(t, src.ey(k), src.qy(k));
       const V d2 = hn::MulAdd(rx, rx, hn::Mul(ry, ry));
-      if (k == 0) {
-        best = d2, out.t = t, out.rx = rx, out.ry = ry;
-        continue;
-      }
       const auto closer = hn::Lt(d2, best);
       best = hn::IfThenElse(closer, d2, best);
-      bk = hn::IfThenElse(closer, hn::Set(d, static_cast<float>(k)), bk);
-      out.t = hn::IfThenElse(closer, t, out.t);
-      out.rx = hn::IfThenElse(closer, rx, out.rx), out.ry = hn::IfThenElse(closer, ry, out.ry);
+      if (k > 0) bk = hn::IfThenElse(closer, hn::Set(d, static_cast<float>(k)), bk);
     }
     keep = hn::And(rest, hn::Or(inside, hn::Le(best, cx.cull)));
     if (!hn::AllFalse(d, keep)) {
@@ -132,7 +125,7 @@ static_assert(HWY_LANES(float) <= 8, "the table covers up to 8 lanes");
 constexpr CompressTable kCompressTable;
 #endif
 
-// Appends the kept lanes' pairs (pixel, the nearest edge's endpoints idx_k, idx_{k+1}, t and D·δ·(rx, ry)),
+// Appends the kept lanes' pairs (pixel, the nearest edge's endpoints idx_k, idx_{k+1}, w = D·δ/σ in double),
 // then adds each touched lane's term to its
 // pixel (log ε, in double, for a deep one) one lane at a time, since lanes may share a pixel.
 template <class D, class VI = hn::Vec<hn::RebindToSigned<D>>>
@@ -147,7 +140,6 @@ HWY_INLINE void Commit(Context<D>& cx, const LaneResults<D>& r, VI pixel, VI idx
     const VI b = hn::IfThenElse(e1, idx2, hn::IfThenElse(e2, idx0, idx1));
     // Compressed in registers and stored whole (the arrays have a vector's slack): the same order as one
     // lane at a time, on every target.
-    const hn::Vec<D> wrx = hn::Mul(r.Dsig, r.rx), wry = hn::Mul(r.Dsig, r.ry);
     const size_t n = cx.n;
 #if HWY_TARGET <= HWY_AVX3
     // AVX-512's compress into a register (its compressing store to memory is slow on some CPUs).
@@ -169,9 +161,10 @@ HWY_INLINE void Commit(Context<D>& cx, const LaneResults<D>& r, VI pixel, VI idx
     hn::StoreU(pack_i(pixel), di, p.pixel.data() + n);
     hn::StoreU(pack_i(a), di, p.a.data() + n);
     hn::StoreU(pack_i(b), di, p.b.data() + n);
-    hn::StoreU(pack_f(r.t), d, p.t.data() + n);
-    hn::StoreU(pack_f(wrx), d, p.rx.data() + n);
-    hn::StoreU(pack_f(wry), d, p.ry.data() + n);
+    alignas(64) float Dsig[HWY_LANES(float)];
+    hn::Store(pack_f(r.Dsig), d, Dsig);
+    double* w = p.w.data() + n;
+    for (size_t l = 0; l < kept; ++l) w[l] = Dsig[l] * cx.inv_sigma;  // in double
     cx.n = n + kept;
   }
   alignas(64) int32_t px[HWY_LANES(float)];
@@ -373,8 +366,7 @@ void SoftForward(const FaceList& faces, const RasterConstants& c, double* log_t,
   }
   // After the scatter starts[a] is the end of bucket a.
   const size_t small_begin = starts[0], small_end = starts[kSmallArea], n_small = small_end - small_begin;
-  reserve_pairs(pairs, cx.n + total_area + N, SoftRasterPath::Simd);
-  pairs.scale = c.r * c.inv_sigma;
+  reserve_pairs(pairs, cx.n + total_area + N);
 
   // The small faces' per-edge forms at their box's corner, a vector of faces at a time, into the
   // structure of arrays (padding: area 0, no lane valid).
@@ -525,37 +517,51 @@ void Finalize(size_t n, const double* log_t, double* alpha) {
 }
 
 // The backward pass over the pairs, a vector of pairs at a time in double (the reference's formula,
-// soft_rasterize.cpp, from the nearest point the forward pass stored); the sums scattered a vertex's (u, v)
-// at a time, one lane after the other (pairs share vertices).
-void Backward(const SoftPairs& q, const double* dL_dalpha, const double* alpha, double* g_uv) {
+// soft_rasterize.cpp): the pixel's centre from its index, the endpoints gathered, the nearest point on
+// the segment recomputed; the sums scattered a vertex's (u, v) at a time, one lane after the other (pairs
+// share vertices).
+void Backward(const SoftPairs& q, int W, int H, const double* u_of, const double* v_of,
+              const double* dL_dalpha, const double* alpha, double* g_uv) {
   const hn::ScalableTag<double> d;
   const hn::Rebind<int32_t, decltype(d)> d32;
-  const hn::Rebind<float, decltype(d)> df;
   const hn::RebindToSigned<decltype(d)> di;
   using V = hn::Vec<decltype(d)>;
   const size_t N = hn::Lanes(d);
-  const V one = hn::Set(d, 1.0), scale = hn::Set(d, -2.0 * q.scale);
-  alignas(64) double ca[2 * HWY_LANES(double)], cb[2 * HWY_LANES(double)];
-  alignas(64) float t_tail[HWY_LANES(double)], x_tail[HWY_LANES(double)], y_tail[HWY_LANES(double)];
-  alignas(64) int32_t p_tail[HWY_LANES(double)];
+  const V zero = hn::Zero(d), one = hn::Set(d, 1.0), half = hn::Set(d, 0.5), minus_two = hn::Set(d, -2.0);
+  const V Wv = hn::Set(d, W), inv_W = hn::Set(d, 1.0 / W);
+  const V du = hn::Set(d, 2.0 / W), u_off = hn::Set(d, 1.0 / W - 1.0);
+  const V dv = hn::Set(d, -2.0 / H), v_off = hn::Set(d, 1.0 - 1.0 / H);
+  alignas(64) double ca[2 * HWY_LANES(double)], cb[2 * HWY_LANES(double)], w_tail[HWY_LANES(double)];
+  alignas(64) int32_t p_tail[HWY_LANES(double)], a_tail[HWY_LANES(double)], b_tail[HWY_LANES(double)];
   for (size_t j = 0; j < q.count; j += N) {
     const size_t m = std::min(N, q.count - j);
     const int32_t *pp = q.pixel.data() + j, *pa = q.a.data() + j, *pb = q.b.data() + j;
-    const float *pt = q.t.data() + j, *px = q.rx.data() + j, *py = q.ry.data() + j;
+    const double* pw = q.w.data() + j;
     if (m < N) {  // the last pairs, through a copy padded with pair 0's (its lanes not scattered)
       for (size_t l = 0; l < N; ++l) {
         const size_t s = l < m ? j + l : 0;
-        p_tail[l] = q.pixel[s], t_tail[l] = q.t[s], x_tail[l] = q.rx[s], y_tail[l] = q.ry[s];
+        p_tail[l] = q.pixel[s], a_tail[l] = q.a[s], b_tail[l] = q.b[s], w_tail[l] = q.w[s];
       }
-      pp = p_tail, pt = t_tail, px = x_tail, py = y_tail;
+      pp = p_tail, pa = a_tail, pb = b_tail, pw = w_tail;
     }
-    const auto pix = hn::PromoteTo(di, hn::LoadU(d32, pp));
-    // dL/dd² · (p − n) = dL/dA · (1 − A) · scale · (rx, ry); ∂d²/∂a = −2 (1 − t)(p − n), ∂d²/∂b = −2 t (p − n).
-    const V g = hn::Mul(hn::Mul(hn::GatherIndex(d, dL_dalpha, pix), hn::Sub(one, hn::GatherIndex(d, alpha, pix))),
-                        scale);
-    const V t = hn::PromoteTo(d, hn::LoadU(df, pt));
-    const V rx = hn::PromoteTo(d, hn::LoadU(df, px)), ry = hn::PromoteTo(d, hn::LoadU(df, py));
-    const V ga = hn::Mul(g, hn::Sub(one, t)), gb = hn::Mul(g, t);
+    const auto p32 = hn::LoadU(d32, pp);
+    const auto pix = hn::PromoteTo(di, p32), ia = hn::PromoteTo(di, hn::LoadU(d32, pa)),
+               ib = hn::PromoteTo(di, hn::LoadU(d32, pb));
+    const V pf = hn::PromoteTo(d, p32);
+    // The row ⌊(p + ½)/W⌋: exact, the quotient is at least 1/(2W) from an integer.
+    const V y = hn::Floor(hn::Mul(hn::Add(pf, half), inv_W));
+    const V x = hn::NegMulAdd(y, Wv, pf);
+    const V u = hn::MulAdd(x, du, u_off), v = hn::MulAdd(y, dv, v_off);
+    const V ua = hn::GatherIndex(d, u_of, ia), va = hn::GatherIndex(d, v_of, ia);
+    const V ex = hn::Sub(hn::GatherIndex(d, u_of, ib), ua), ey = hn::Sub(hn::GatherIndex(d, v_of, ib), va);
+    const V qx = hn::Sub(u, ua), qy = hn::Sub(v, va);
+    const V l2 = hn::MulAdd(ex, ex, hn::Mul(ey, ey));
+    const V t = hn::IfThenElseZero(
+        hn::Gt(l2, zero), hn::Min(hn::Max(hn::Div(hn::MulAdd(qx, ex, hn::Mul(qy, ey)), l2), zero), one));
+    const V rx = hn::NegMulAdd(t, ex, qx), ry = hn::NegMulAdd(t, ey, qy);
+    const V g = hn::Mul(hn::GatherIndex(d, dL_dalpha, pix), hn::Sub(one, hn::GatherIndex(d, alpha, pix)));
+    const V gx = hn::Mul(minus_two, hn::Mul(g, hn::LoadU(d, pw)));
+    const V ga = hn::Mul(gx, hn::Sub(one, t)), gb = hn::Mul(gx, t);
     hn::StoreInterleaved2(hn::Mul(ga, rx), hn::Mul(ga, ry), d, ca);
     hn::StoreInterleaved2(hn::Mul(gb, rx), hn::Mul(gb, ry), d, cb);
     for (size_t l = 0; l < m; ++l) {  // each vertex's two adjacent sums: one 2-lane add
@@ -694,23 +700,19 @@ void iou_sums_simd(size_t n, const double* alpha, const double* target, double& 
   kernels().iou_sums(n, alpha, target, inter, uni);
 }
 
-void soft_backward_simd(const SoftPairs& pairs, const double* dL_dalpha, const double* alpha, double* g_uv) {
-  kernels().backward(pairs, dL_dalpha, alpha, g_uv);
+void soft_backward_simd(const SoftPairs& pairs, int width, int height, const double* u_of, const double* v_of,
+                        const double* dL_dalpha, const double* alpha, double* g_uv) {
+  kernels().backward(pairs, width, height, u_of, v_of, dL_dalpha, alpha, g_uv);
 }
 
 void iou_gradient_simd(size_t n, const double* target, double inter, double uni, double s, double* out) {
   kernels().iou_gradient(n, target, inter, uni, s, out);
 }
 
-void reserve_pairs(SoftPairs& p, size_t size, SoftRasterPath path) {
-  const size_t have = path == SoftRasterPath::Simd ? p.t.size() : p.w.size();
-  if (have >= size && p.pixel.size() >= size) return;
-  const size_t s = std::max(size, 2 * have);
-  if (p.pixel.size() < s) p.pixel.resize(s), p.a.resize(s), p.b.resize(s);
-  if (path == SoftRasterPath::Simd)
-    p.t.resize(s), p.rx.resize(s), p.ry.resize(s);
-  else
-    p.w.resize(s);
+void reserve_pairs(SoftPairs& p, size_t size) {
+  if (p.pixel.size() >= size) return;
+  const size_t s = std::max(size, 2 * p.pixel.size());
+  p.pixel.resize(s), p.a.resize(s), p.b.resize(s), p.w.resize(s);
 }
 
 }  // namespace detail

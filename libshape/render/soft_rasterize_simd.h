@@ -44,18 +44,18 @@ bool setup_face(const FaceList& faces, size_t j, const RasterConstants& c, Raste
 
 // Adds every face's terms to the per-pixel sums (width·height each), log_t += log(1 − D) = −softplus(x)
 // (log ε for deep pixels), and appends the kept pairs to `pairs` (growing its arrays as needed, `count`
-// and `scale` updated). Float lanes: x, D and the nearest point carry float rounding (the bound: docs/conversion.md, "Speed, fourth
+// updated). Float lanes: x, D and w carry float rounding (the bound: docs/conversion.md, "Speed, fourth
 // round"); the sums are double.
 void soft_forward_simd(const FaceList& faces, const RasterConstants& c, double* log_t, SoftPairs& pairs);
 
 // alpha = −expm1(log_t), 0 where log_t = 0 (n pixels).
 void soft_finalize_simd(size_t n, const double* log_t, double* alpha);
 
-// Adds, for every pair of the SIMD forward pass, ∂L/∂(u, v) of its segment's endpoints to g_uv (u, v of
-// vertex i at 2i, 2i + 1), from the nearest point the forward pass stored (SoftPairs), with
-// ∂L/∂d² = dL/dA · (1 − A) · w (accumulate_soft_rasterize_backward's formula), in double.
-// dL_dalpha, alpha: one value per pixel.
-void soft_backward_simd(const SoftPairs& pairs, const double* dL_dalpha, const double* alpha, double* g_uv);
+// Adds, for every pair, ∂L/∂(u, v) of its segment's endpoints to g_uv (u, v of vertex i at 2i, 2i + 1),
+// with ∂L/∂d² = dL/dA · (1 − A) · w (accumulate_soft_rasterize_backward's formula, in double). u_of, v_of:
+// the vertices' normalized image coordinates; dL_dalpha, alpha: one value per pixel.
+void soft_backward_simd(const SoftPairs& pairs, int width, int height, const double* u_of, const double* v_of,
+                        const double* dL_dalpha, const double* alpha, double* g_uv);
 
 // Σ A·T and Σ (A + T − A·T) over n pixels.
 void iou_sums_simd(size_t n, const double* alpha, const double* target, double& inter, double& uni);
@@ -63,7 +63,7 @@ void iou_sums_simd(size_t n, const double* alpha, const double* target, double& 
 // out_i = −(T_i·U − I·(1 − T_i))·s over n pixels (neg_iou_loss's gradient, I and U its sums).
 void iou_gradient_simd(size_t n, const double* target, double inter, double uni, double s, double* out);
 
-// Makes sure the arrays of `pairs` that `path` fills hold at least `size` entries.
-void reserve_pairs(SoftPairs& pairs, size_t size, SoftRasterPath path);
+// Makes sure pairs' arrays hold at least `size` entries.
+void reserve_pairs(SoftPairs& pairs, size_t size);
 
 }  // namespace shape::detail
