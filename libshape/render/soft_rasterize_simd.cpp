@@ -126,8 +126,8 @@ constexpr CompressTable kCompressTable;
 #endif
 
 // Appends the kept lanes' pairs (pixel, the nearest edge's endpoints idx_k, idx_{k+1}, w = D·δ/σ in double),
-// then adds each touched lane's term to its
-// pixel (log ε, in double, for a deep one) one lane at a time, since lanes may share a pixel.
+// then adds each touched lane's term to its pixel (log ε, in double, for a deep one) one lane at a time,
+// since lanes may share a pixel.
 template <class D, class VI = hn::Vec<hn::RebindToSigned<D>>>
 HWY_INLINE void Commit(Context<D>& cx, const LaneResults<D>& r, VI pixel, VI idx0, VI idx1, VI idx2) {
   const D d = cx.d;
@@ -149,9 +149,10 @@ HWY_INLINE void Commit(Context<D>& cx, const LaneResults<D>& r, VI pixel, VI idx
     const size_t kept = hn::CountTrue(d, r.keep);
 #else
     // Highway's emulated Compress builds its lookup table on the stack at every call: one permutation from
-    // a static table instead, applied to the six vectors.
+    // a static table instead, applied to the four vectors.
     const uint64_t bits = MaskBits(d, r.keep);
-    const auto lanes = hn::PromoteTo(di, hn::LoadU(hn::Rebind<uint8_t, decltype(di)>(), kCompressTable.lanes[bits]));
+    const hn::Rebind<uint8_t, decltype(di)> d8;
+    const auto lanes = hn::PromoteTo(di, hn::LoadU(d8, kCompressTable.lanes[bits]));
     const auto perm_i = hn::IndicesFromVec(di, lanes);
     const auto perm_f = hn::IndicesFromVec(d, lanes);
     const auto pack_i = [&](VI v) HWY_ATTR { return hn::TableLookupLanes(v, perm_i); };
