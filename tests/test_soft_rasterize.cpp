@@ -119,15 +119,20 @@ TEST(SoftRasterize, GradientOfNegIouMatchesFiniteDifferences) {
   }
 }
 
-// The SIMD path against the scalar reference on the deformation's real workload: the 2700-face template
-// stretched to a car's proportions, every stage of the default schedule, plus an odd-sized image (rows
-// that end inside a vector, a last pixel near a face) and a coarse σ.
-TEST(SoftRasterize, SimdPathMatchesScalarReference) {
-  Eigen::MatrixXd V;
-  Eigen::MatrixXi F;
+// The deformation's real workload: the 2700-face template stretched to a car's proportions.
+void stretched_template(Eigen::MatrixXd& V, Eigen::MatrixXi& F) {
   shape::make_spherified_cube(15, V, F);
   V.col(0) *= 0.4;
   V.col(1) *= 0.3;
+}
+
+// The SIMD path against the scalar reference on the stretched template seen from a generic view, every
+// stage of the default schedule, plus an odd-sized image (rows that end inside a vector, a last pixel near
+// a face) and a coarse σ.
+TEST(SoftRasterize, SimdPathMatchesScalarReference) {
+  Eigen::MatrixXd V;
+  Eigen::MatrixXi F;
+  stretched_template(V, F);
   const auto cam = shape::look_at_camera(2.732, 30, 45, 15.0);
   const std::vector<SoftRasterSettings> cases = {
       {32, 32, 1e-4, 1e-4}, {64, 64, 2.5e-5, 1e-4}, {128, 128, 3e-6, 1e-4}, {256, 256, 1e-6, 1e-4},
@@ -171,7 +176,7 @@ TEST(SoftRasterize, SimdPathMatchesScalarReference) {
 
 // AVX2 and AVX-512 (the targets with FMA) lay the lanes' work out in the same 16-lane blocks, so they give
 // the same silhouette, pairs, loss gradient and vertex gradient bit for bit (docs/conversion.md, "Speed,
-// fourth round"); a conversion then writes the same .obj with either.
+// fourth round" and "Speed, fifth round"); a conversion then writes the same .obj with either.
 TEST(SoftRasterize, FmaTargetsAgreeBitForBit) {
   std::vector<std::string> fma;
   for (const std::string& t : shape::soft_raster_simd_targets())
@@ -179,9 +184,7 @@ TEST(SoftRasterize, FmaTargetsAgreeBitForBit) {
   if (fma.size() < 2) GTEST_SKIP() << "this CPU does not run both AVX2 and AVX-512";
   Eigen::MatrixXd V;
   Eigen::MatrixXi F;
-  shape::make_spherified_cube(15, V, F);
-  V.col(0) *= 0.4;
-  V.col(1) *= 0.3;
+  stretched_template(V, F);
   const auto cam = shape::look_at_camera(2.732, 30, 45, 15.0);
   for (const SoftRasterSettings& s : std::vector<SoftRasterSettings>{
            {32, 32, 1e-4, 1e-4}, {256, 256, 1e-6, 1e-4}, {37, 29, 4e-4, 1e-4}, {64, 64, 1e-2, 1e-4}}) {
