@@ -111,9 +111,23 @@ HWY_INLINE bool Evaluate(const Context<D>& cx, const Src& src, hn::Mask<D> valid
   return true;
 }
 
+#if HWY_TARGET > HWY_AVX3
+// For each mask of up to 8 lanes, the indices of its set lanes, first to last (0 past them).
+struct CompressTable {
+  uint8_t lanes[256][8];
+  constexpr CompressTable() : lanes() {
+    for (int m = 0; m < 256; ++m)
+      for (int l = 0, k = 0; l < 8; ++l)
+        if ((m >> l) & 1) lanes[m][k++] = static_cast<uint8_t>(l);
+  }
+};
+static_assert(HWY_LANES(float) <= 8, "the table covers up to 8 lanes");
+constexpr CompressTable kCompressTable;
+#endif
+
 // Appends the kept lanes' pairs (pixel, the nearest edge's endpoints idx_k, idx_{k+1}, w = D·δ/σ in double),
-// with AVX-512 by compressing stores (the pair arrays have a vector's slack), then adds each touched lane's term to its
-// pixel (log ε, in double, for a deep one) one lane at a time, since lanes may share a pixel.
+// then adds each touched lane's term to its pixel (log ε, in double, for a deep one) one lane at a time,
+// since lanes may share a pixel.
 template <class D, class VI = hn::Vec<hn::RebindToSigned<D>>>
 HWY_INLINE void Commit(Context<D>& cx, const LaneResults<D>& r, VI pixel, VI idx0, VI idx1, VI idx2) {
   const D d = cx.d;
@@ -124,40 +138,35 @@ HWY_INLINE void Commit(Context<D>& cx, const LaneResults<D>& r, VI pixel, VI idx
                e2 = hn::RebindMask(di, hn::Gt(r.edge, cx.one));
     const VI a = hn::IfThenElse(e1, idx1, hn::IfThenElse(e2, idx2, idx0));
     const VI b = hn::IfThenElse(e1, idx2, hn::IfThenElse(e2, idx0, idx1));
-    size_t n = cx.n;
+    // Compressed in registers and stored whole (the arrays have a vector's slack): the same order as one
+    // lane at a time, on every target.
+    const size_t n = cx.n;
 #if HWY_TARGET <= HWY_AVX3
+    // AVX-512's compress into a register (its compressing store to memory is slow on some CPUs).
     const auto keep = hn::RebindMask(di, r.keep);
-    hn::CompressStore(pixel, keep, di, p.pixel.data() + n);
-    hn::CompressStore(a, keep, di, p.a.data() + n);
-    const size_t kept = hn::CompressStore(b, keep, di, p.b.data() + n);
-    // w in double, a half vector at a time.
-    const hn::Half<D> dh;
-    const hn::Rebind<double, decltype(dh)> dd;
-    const auto inv_sigma = hn::Set(dd, cx.inv_sigma), zero = hn::Zero(dd);
-    const auto k01 = hn::IfThenElseZero(r.keep, cx.one);
-    const size_t lo =
-        hn::CompressStore(hn::Mul(hn::PromoteTo(dd, hn::LowerHalf(dh, r.Dsig)), inv_sigma),
-                          hn::Gt(hn::PromoteTo(dd, hn::LowerHalf(dh, k01)), zero), dd, p.w.data() + n);
-    hn::CompressStore(hn::Mul(hn::PromoteTo(dd, hn::UpperHalf(dh, r.Dsig)), inv_sigma),
-                      hn::Gt(hn::PromoteTo(dd, hn::UpperHalf(dh, k01)), zero), dd, p.w.data() + n + lo);
-    n += kept;
+    const auto pack_i = [&](VI v) HWY_ATTR { return hn::Compress(v, keep); };
+    const auto pack_f = [&](hn::Vec<D> v) HWY_ATTR { return hn::Compress(v, r.keep); };
+    const size_t kept = hn::CountTrue(d, r.keep);
 #else
-    // Without AVX-512's compressing stores a lane at a time (the emulated compress measured slower).
-    alignas(64) int32_t tp[HWY_LANES(float)], ta[HWY_LANES(float)], tb[HWY_LANES(float)];
-    alignas(64) float tw[HWY_LANES(float)];
-    hn::Store(pixel, di, tp);
-    hn::Store(a, di, ta);
-    hn::Store(b, di, tb);
-    hn::Store(r.Dsig, d, tw);
-    int* pp = p.pixel.data();
-    int *pa = p.a.data(), *pb = p.b.data();
-    double* pw = p.w.data();
-    for (uint64_t l = MaskBits(d, r.keep); l != 0; l &= l - 1, ++n) {
-      const int lane = __builtin_ctzll(l);
-      pp[n] = tp[lane], pa[n] = ta[lane], pb[n] = tb[lane], pw[n] = tw[lane] * cx.inv_sigma;
-    }
+    // Highway's emulated Compress builds its lookup table on the stack at every call: one permutation from
+    // a static table instead, applied to the four vectors.
+    const uint64_t bits = MaskBits(d, r.keep);
+    const hn::Rebind<uint8_t, decltype(di)> d8;
+    const auto lanes = hn::PromoteTo(di, hn::LoadU(d8, kCompressTable.lanes[bits]));
+    const auto perm_i = hn::IndicesFromVec(di, lanes);
+    const auto perm_f = hn::IndicesFromVec(d, lanes);
+    const auto pack_i = [&](VI v) HWY_ATTR { return hn::TableLookupLanes(v, perm_i); };
+    const auto pack_f = [&](hn::Vec<D> v) HWY_ATTR { return hn::TableLookupLanes(v, perm_f); };
+    const size_t kept = static_cast<size_t>(__builtin_popcountll(bits));
 #endif
-    cx.n = n;
+    hn::StoreU(pack_i(pixel), di, p.pixel.data() + n);
+    hn::StoreU(pack_i(a), di, p.a.data() + n);
+    hn::StoreU(pack_i(b), di, p.b.data() + n);
+    alignas(64) float Dsig[HWY_LANES(float)];
+    hn::Store(pack_f(r.Dsig), d, Dsig);
+    double* w = p.w.data() + n;
+    for (size_t l = 0; l < kept; ++l) w[l] = Dsig[l] * cx.inv_sigma;  // in double
+    cx.n = n + kept;
   }
   alignas(64) int32_t px[HWY_LANES(float)];
   alignas(64) float delta[HWY_LANES(float)];
@@ -244,6 +253,18 @@ constexpr int kSmallArea = 64, kSmallSide = 16;
 constexpr size_t kBlock = 16;
 static_assert(kBlock % HWY_LANES(float) == 0, "a block is a whole number of vectors");
 
+// The forward pass's buffers, per thread and reused. Behind a call: in a shared library GCC otherwise
+// recomputes a thread_local's address (a call to __tls_get_addr) at many of its uses in the loops.
+struct Scratch {
+  std::vector<int32_t> box;  // per face: x0, y0, x1, y1 (x1 < x0: no box)
+  std::vector<uint32_t> order;
+  SmallFaces sf;
+};
+HWY_NOINLINE Scratch& forward_scratch() {
+  thread_local Scratch s;
+  return s;
+}
+
 void SoftForward(const FaceList& faces, const RasterConstants& c, double* log_t, SoftPairs& pairs) {
   using D = hn::ScalableTag<float>;
   using V = hn::Vec<D>;
@@ -269,10 +290,10 @@ void SoftForward(const FaceList& faces, const RasterConstants& c, double* log_t,
   const V q_x = hn::Set(d, static_cast<float>(du * inv_r)), q_y = hn::Set(d, static_cast<float>(dv * inv_r));
   const V iota = hn::Iota(d, 0.0f), half = hn::Set(d, 0.5f);
   LaneResults<D> res;
-  thread_local std::vector<int32_t> box;  // per face: x0, y0, x1, y1 (x1 < x0: no box)
-  thread_local std::vector<uint32_t> order;
-  thread_local std::vector<RasterFace> large;
-  thread_local SmallFaces sf;
+  Scratch& scratch = forward_scratch();
+  std::vector<int32_t>& box = scratch.box;
+  std::vector<uint32_t>& order = scratch.order;
+  SmallFaces& sf = scratch.sf;
   const size_t nf = faces.count;
 
   // Every face's widened pixel box, as setup_face computes it (the same double operations), a vector of
@@ -346,7 +367,7 @@ void SoftForward(const FaceList& faces, const RasterConstants& c, double* log_t,
   }
   // After the scatter starts[a] is the end of bucket a.
   const size_t small_begin = starts[0], small_end = starts[kSmallArea], n_small = small_end - small_begin;
-  if (cx.n + total_area + N > pairs.pixel.size()) reserve_pairs(pairs, cx.n + total_area + N);
+  reserve_pairs(pairs, cx.n + total_area + N);
 
   // The small faces' per-edge forms at their box's corner, a vector of faces at a time, into the
   // structure of arrays (padding: area 0, no lane valid).
@@ -498,9 +519,10 @@ void Finalize(size_t n, const double* log_t, double* alpha) {
 
 // The backward pass over the pairs, a vector of pairs at a time in double (the reference's formula,
 // soft_rasterize.cpp): the pixel's centre from its index, the endpoints gathered, the nearest point on
-// the segment recomputed; the four sums scattered one lane at a time (pairs share vertices).
+// the segment recomputed; the sums scattered a vertex's (u, v) at a time, one lane after the other (pairs
+// share vertices).
 void Backward(const SoftPairs& q, int W, int H, const double* u_of, const double* v_of,
-              const double* dL_dalpha, const double* alpha, double* g_u, double* g_v) {
+              const double* dL_dalpha, const double* alpha, double* g_uv) {
   const hn::ScalableTag<double> d;
   const hn::Rebind<int32_t, decltype(d)> d32;
   const hn::RebindToSigned<decltype(d)> di;
@@ -510,8 +532,7 @@ void Backward(const SoftPairs& q, int W, int H, const double* u_of, const double
   const V Wv = hn::Set(d, W), inv_W = hn::Set(d, 1.0 / W);
   const V du = hn::Set(d, 2.0 / W), u_off = hn::Set(d, 1.0 / W - 1.0);
   const V dv = hn::Set(d, -2.0 / H), v_off = hn::Set(d, 1.0 - 1.0 / H);
-  alignas(64) double cax[HWY_LANES(double)], cay[HWY_LANES(double)], cbx[HWY_LANES(double)],
-      cby[HWY_LANES(double)], w_tail[HWY_LANES(double)];
+  alignas(64) double ca[2 * HWY_LANES(double)], cb[2 * HWY_LANES(double)], w_tail[HWY_LANES(double)];
   alignas(64) int32_t p_tail[HWY_LANES(double)], a_tail[HWY_LANES(double)], b_tail[HWY_LANES(double)];
   for (size_t j = 0; j < q.count; j += N) {
     const size_t m = std::min(N, q.count - j);
@@ -541,14 +562,14 @@ void Backward(const SoftPairs& q, int W, int H, const double* u_of, const double
     const V rx = hn::NegMulAdd(t, ex, qx), ry = hn::NegMulAdd(t, ey, qy);
     const V g = hn::Mul(hn::GatherIndex(d, dL_dalpha, pix), hn::Sub(one, hn::GatherIndex(d, alpha, pix)));
     const V gx = hn::Mul(minus_two, hn::Mul(g, hn::LoadU(d, pw)));
-    const V ca = hn::Mul(gx, hn::Sub(one, t)), cb = hn::Mul(gx, t);
-    hn::Store(hn::Mul(ca, rx), d, cax);
-    hn::Store(hn::Mul(ca, ry), d, cay);
-    hn::Store(hn::Mul(cb, rx), d, cbx);
-    hn::Store(hn::Mul(cb, ry), d, cby);
-    for (size_t l = 0; l < m; ++l) {
-      g_u[pa[l]] += cax[l], g_v[pa[l]] += cay[l];
-      g_u[pb[l]] += cbx[l], g_v[pb[l]] += cby[l];
+    const V ga = hn::Mul(gx, hn::Sub(one, t)), gb = hn::Mul(gx, t);
+    hn::StoreInterleaved2(hn::Mul(ga, rx), hn::Mul(ga, ry), d, ca);
+    hn::StoreInterleaved2(hn::Mul(gb, rx), hn::Mul(gb, ry), d, cb);
+    for (size_t l = 0; l < m; ++l) {  // each vertex's two adjacent sums: one 2-lane add
+      double* a = g_uv + 2 * pa[l];
+      a[0] += ca[2 * l], a[1] += ca[2 * l + 1];
+      double* b = g_uv + 2 * pb[l];
+      b[0] += cb[2 * l], b[1] += cb[2 * l + 1];
     }
   }
 }
@@ -578,6 +599,18 @@ void IouSums(size_t n, const double* alpha, const double* target, double& inter,
   }
 }
 
+void IouGradient(size_t n, const double* target, double inter, double uni, double s, double* out) {
+  const hn::ScalableTag<double> d;
+  const size_t N = hn::Lanes(d);
+  const auto one = hn::Set(d, 1.0), I = hn::Set(d, inter), U = hn::Set(d, uni), S = hn::Set(d, s);
+  size_t i = 0;
+  for (; i + N <= n; i += N) {
+    const auto t = hn::LoadU(d, target + i);
+    hn::StoreU(hn::Neg(hn::Mul(hn::Sub(hn::Mul(t, U), hn::Mul(I, hn::Sub(one, t))), S)), d, out + i);
+  }
+  for (; i < n; ++i) out[i] = -(target[i] * uni - inter * (1 - target[i])) * s;
+}
+
 }  // namespace HWY_NAMESPACE
 }  // namespace shape::detail
 HWY_AFTER_NAMESPACE();
@@ -594,10 +627,11 @@ struct Kernels {
   decltype(&N_SSSE3::Finalize) finalize;
   decltype(&N_SSSE3::IouSums) iou_sums;
   decltype(&N_SSSE3::Backward) backward;
+  decltype(&N_SSSE3::IouGradient) iou_gradient;
 };
 
 // Best first. The CPU features each Highway target assumes (hwy/targets.cc).
-#define SHAPE_KERNELS(ns) &ns::SoftForward, &ns::Finalize, &ns::IouSums, &ns::Backward
+#define SHAPE_KERNELS(ns) &ns::SoftForward, &ns::Finalize, &ns::IouSums, &ns::Backward, &ns::IouGradient
 const Kernels kKernels[] = {
 #if HWY_TARGETS & HWY_AVX3
     {"AVX3",
@@ -668,8 +702,12 @@ void iou_sums_simd(size_t n, const double* alpha, const double* target, double& 
 }
 
 void soft_backward_simd(const SoftPairs& pairs, int width, int height, const double* u_of, const double* v_of,
-                        const double* dL_dalpha, const double* alpha, double* g_u, double* g_v) {
-  kernels().backward(pairs, width, height, u_of, v_of, dL_dalpha, alpha, g_u, g_v);
+                        const double* dL_dalpha, const double* alpha, double* g_uv) {
+  kernels().backward(pairs, width, height, u_of, v_of, dL_dalpha, alpha, g_uv);
+}
+
+void iou_gradient_simd(size_t n, const double* target, double inter, double uni, double s, double* out) {
+  kernels().iou_gradient(n, target, inter, uni, s, out);
 }
 
 void reserve_pairs(SoftPairs& p, size_t size) {

@@ -51,14 +51,17 @@ void soft_forward_simd(const FaceList& faces, const RasterConstants& c, double* 
 // alpha = −expm1(log_t), 0 where log_t = 0 (n pixels).
 void soft_finalize_simd(size_t n, const double* log_t, double* alpha);
 
-// Adds, for every pair, ∂L/∂(u, v) of its segment's endpoints to g_u, g_v (one entry per vertex), with
-// ∂L/∂d² = dL/dA · (1 − A) · w (accumulate_soft_rasterize_backward's formula, in double). u_of, v_of: the
-// vertices' normalized image coordinates; dL_dalpha, alpha: one value per pixel.
+// Adds, for every pair, ∂L/∂(u, v) of its segment's endpoints to g_uv (u, v of vertex i at 2i, 2i + 1),
+// with ∂L/∂d² = dL/dA · (1 − A) · w (accumulate_soft_rasterize_backward's formula, in double). u_of, v_of:
+// the vertices' normalized image coordinates; dL_dalpha, alpha: one value per pixel.
 void soft_backward_simd(const SoftPairs& pairs, int width, int height, const double* u_of, const double* v_of,
-                        const double* dL_dalpha, const double* alpha, double* g_u, double* g_v);
+                        const double* dL_dalpha, const double* alpha, double* g_uv);
 
 // Σ A·T and Σ (A + T − A·T) over n pixels.
 void iou_sums_simd(size_t n, const double* alpha, const double* target, double& inter, double& uni);
+
+// out_i = −(T_i·U − I·(1 − T_i))·s over n pixels (neg_iou_loss's gradient, I and U its sums).
+void iou_gradient_simd(size_t n, const double* target, double inter, double uni, double s, double* out);
 
 // Makes sure pairs' arrays hold at least `size` entries.
 void reserve_pairs(SoftPairs& pairs, size_t size);
