@@ -78,6 +78,10 @@ shapekit::Command cmd(
                      "PCA: keep components up to this ratio")
           ->capture_default_str()
           ->check(shapekit::finite_range(0.0, 1.0, true));
+      app.add_option("--shrinkage", b.pca.shrinkage,
+                     "PCA: prior cars of the whole set's covariance in each cluster's (0: none)")
+          ->capture_default_str()
+          ->check(shapekit::finite_range(0.0, 1e9));
       app.add_option("--split", b.landmark_split, "landmark vote split: all, a or b")
           ->capture_default_str()
           ->check(CLI::IsMember({"all", "a", "b"}));

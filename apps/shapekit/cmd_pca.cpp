@@ -19,6 +19,7 @@ struct Options {
   double input_scale = 0;
   int max_components = shape::PcaOptions{}.max_components;
   double explained_variance = shape::PcaOptions{}.explained_variance;
+  double shrinkage = shape::PcaOptions{}.shrinkage;
 };
 
 shapekit::Command cmd(
@@ -38,6 +39,10 @@ shapekit::Command cmd(
                      "keep the fewest components reaching this explained-variance ratio")
           ->capture_default_str()
           ->check(shapekit::finite_range(0, 1, true));
+      app.add_option("--shrinkage", o->shrinkage,
+                     "prior cars of the whole set's covariance mixed into each cluster's (0: none)")
+          ->capture_default_str()
+          ->check(shapekit::finite_range(0, 1e9));
       app.add_option("--loo-report", o->loo_report,
                      "also write the leave-one-out table (Markdown) to this file");
       return [o] {
@@ -49,6 +54,7 @@ shapekit::Command cmd(
         shape::PcaOptions opt;
         opt.max_components = o->max_components;
         opt.explained_variance = o->explained_variance;
+        opt.shrinkage = o->shrinkage;
         const shape::ShapeSpace space = shape::build_shape_space(set, c, opt);
         shape::write_shape_bundle(o->out, space, o->gsnet_scale ? kGsnetScale : 1.0);
         const std::string table = shape::loo_table(space);

@@ -7,6 +7,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "libshape/core/error.h"
+#include "libshape/pca/cluster_pca.h"
 
 namespace shape {
 namespace {
@@ -211,7 +212,7 @@ LooComparison leave_one_out_comparison(const Eigen::MatrixXd& X, const Eigen::Ve
   out.divide_conquer_fit.resize(n);
   for (const auto& rows : members) {
     if (rows.empty()) continue;
-    const PcaModel m = fit_pca(select_rows(X, rows), options);
+    const PcaModel m = fit_cluster_pca(select_rows(X, rows), X, options);
     out.single_components += m.size();
     for (int i : rows) out.divide_conquer_fit[i] = projection_error_mm(m, X.row(i));
   }
@@ -230,7 +231,7 @@ LooComparison leave_one_out_comparison(const Eigen::MatrixXd& X, const Eigen::Ve
   std::vector<int> fold_of(k, -1), local(n);
   for (int c = 0; c < k; ++c) {
     for (std::size_t a = 0; a < members[c].size(); ++a) local[members[c][a]] = static_cast<int>(a);
-    if (members[c].size() < 2) continue;
+    if (members[c].size() < 2 || options.shrinkage > 0) continue;
     fold_of[c] = static_cast<int>(cluster_folds.size());
     cluster_folds.emplace_back(X, members[c]);
   }
@@ -248,11 +249,22 @@ LooComparison leave_one_out_comparison(const Eigen::MatrixXd& X, const Eigen::Ve
     out.retrieval[i] = best;
     out.single_pca[i] = folds.error_mm(i, single);
     const int f = fold_of[labels[i]];
-    if (f < 0) {
+    if (members[labels[i]].size() < 2) {
       out.divide_conquer[i] = std::numeric_limits<double>::quiet_NaN();
       out.divide_components[i] = 0;
-    } else {
+    } else if (f >= 0) {
       out.divide_conquer[i] = cluster_folds[f].error_mm(local[i], options, &out.divide_components[i]);
+    } else {
+      // Shrunk bases are refitted explicitly: the fold's target covariance is the other cars' as well.
+      std::vector<int> cluster_rest, rest;
+      for (int j = 0; j < n; ++j) {
+        if (j == i) continue;
+        rest.push_back(j);
+        if (labels[j] == labels[i]) cluster_rest.push_back(j);
+      }
+      const PcaModel m = fit_cluster_pca(select_rows(X, cluster_rest), select_rows(X, rest), options);
+      out.divide_conquer[i] = projection_error_mm(m, X.row(i));
+      out.divide_components[i] = m.size();
     }
   }
   return out;

@@ -17,7 +17,8 @@ struct LooComparison {
   // Per row of X, millimetres; NaN where undefined (divide-and-conquer for a car alone in its cluster).
   Eigen::VectorXd retrieval;          // the closest other car (by this same error: the best retrieval can do)
   Eigen::VectorXd single_pca;         // one PCA over all other cars, single_components components
-  Eigen::VectorXd divide_conquer;     // its cluster's PCA refitted without it (same PcaOptions rule)
+  Eigen::VectorXd divide_conquer;     // its cluster's PCA refitted without it (fit_cluster_pca, same
+                                      // options; with shrinkage, toward the other cars' covariance)
   Eigen::VectorXi divide_components;  // components the refitted cluster basis kept, per row
   int single_components = 0;          // = sum over clusters of the components fitted on all members
   // In-sample (the car is in the data its space was fitted to): the optimistic figure a training-set
@@ -27,9 +28,11 @@ struct LooComparison {
 };
 
 // X: n × 3V meshes in metres; labels: cluster per row in [0, k). Cars are projected (least squares) onto the
-// refitted basis; the cluster of the held-out car is taken as known, as in GSNet's comparison. Each fold
+// refitted basis; the cluster of the held-out car is taken as known, as in GSNet's comparison (the held-out
+// car took part in the clustering `labels` came from; leave_one_out_reclustered does not). Each fold
 // equals refitting fit_pca without the car (up to rounding) but costs O(n d + n^2) after one O(n^2 d + n^3)
-// decomposition per space (d = X.cols()), so the whole comparison is O(n^2 d + n^3), not O(n^4).
+// decomposition per space (d = X.cols()), so the whole comparison is O(n^2 d + n^3), not O(n^4); with
+// options.shrinkage > 0 each divide-and-conquer fold is an explicit fit_cluster_pca (O(n^2 d) per fold).
 // Throws shape::Error when labels do not match X, a label is negative, or X has fewer than 2 rows.
 LooComparison leave_one_out_comparison(const Eigen::MatrixXd& X, const Eigen::VectorXi& labels,
                                        const PcaOptions& options = {});

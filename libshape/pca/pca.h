@@ -9,6 +9,10 @@ struct PcaOptions {
   // Keep the fewest leading components whose cumulative explained-variance ratio reaches this (0, 1].
   // Default chosen by the leave-one-out sweep in docs/shape_space.md.
   double explained_variance = 0.95;
+  // Prior cars of the whole set's covariance mixed into each cluster's (fit_cluster_pca, cluster_pca.h);
+  // 0 = each cluster on its own (GSNet's design). fit_pca fits one set and does not read it. Default chosen
+  // by the leave-one-out sweep in docs/shape_space.md ("Shrinkage toward the set").
+  double shrinkage = 40;
 };
 
 struct PcaModel {

@@ -11,6 +11,8 @@
 #include "libshape/io/atomic_write.h"
 #include "libshape/io/npy.h"
 #include "libshape/io/write_mesh.h"
+#include "libshape/pca/cluster_pca.h"
+#include "libshape/pca/pca_options_json.h"
 
 namespace shape {
 namespace {
@@ -58,7 +60,7 @@ ShapeSpace build_shape_space(const MeshSet& set, const Clustering& clustering, c
     Eigen::MatrixXd Xk(static_cast<Eigen::Index>(c.rows.size()), set.X.cols());
     for (std::size_t j = 0; j < c.rows.size(); ++j)
       Xk.row(static_cast<Eigen::Index>(j)) = set.X.row(c.rows[j]);
-    c.pca = fit_pca(Xk, options);
+    c.pca = fit_cluster_pca(Xk, set.X, options);
     c.coefficients = c.pca.project(Xk);
     const Eigen::MatrixXd R = c.pca.reconstruct(c.coefficients);
     c.residual_mm.resize(Xk.rows());
@@ -117,8 +119,7 @@ void write_shape_bundle(const std::filesystem::path& dir, const ShapeSpace& spac
   j["units"] = output_scale == 1.0 ? "metres, CAD frame" : "CAD frame metres times scale";
   j["vertices"] = space.clusters.empty() ? 0 : space.clusters.front().pca.mean.size() / 3;
   j["blend"] = "V = sum_k p_k * (mean_k + c_k . B_k)";
-  j["pca"] = {{"max_components", space.options.max_components},
-              {"explained_variance", space.options.explained_variance}};
+  j["pca"] = space.options;
   j["clusters"] = clusters;
   j["loo_mm"] = {
       {"retrieval", number_or_null(mean_over(space.loo.retrieval, all))},

@@ -788,6 +788,8 @@ void validate_build_options(const BuildOptions& opt) {
     throw Error("--max-components " + std::to_string(opt.pca.max_components) + ": expected at least 1");
   if (!(opt.pca.explained_variance > 0 && opt.pca.explained_variance <= 1))
     throw Error("--explained-variance " + std::to_string(opt.pca.explained_variance) + ": expected (0, 1]");
+  if (!(std::isfinite(opt.pca.shrinkage) && opt.pca.shrinkage >= 0))
+    throw Error("--shrinkage " + std::to_string(opt.pca.shrinkage) + ": expected a finite number >= 0");
   if (opt.vote.top < 1)
     throw Error("landmark candidates (top) " + std::to_string(opt.vote.top) + ": expected at least 1");
   if (!(opt.vote.depth_tolerance >= 0) || !std::isfinite(opt.vote.depth_tolerance))
