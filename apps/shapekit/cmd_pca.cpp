@@ -1,5 +1,6 @@
 // shapekit pca --meshes DIR --clusters clusters.json --out BUNDLE: per-cluster PCA bases in GSNet's layout
 // and the leave-one-out comparison (libshape/pca/shape_space.h).
+#include <cstdio>
 #include <iostream>
 #include <memory>
 
@@ -7,6 +8,7 @@
 #include "apps/shapekit/validators.h"
 #include "libshape/io/atomic_write.h"
 #include "libshape/io/check_writable.h"
+#include "libshape/pca/reclustered_loo.h"
 #include "libshape/pca/shape_space.h"
 
 namespace {
@@ -15,7 +17,7 @@ constexpr double kGsnetScale = 0.35;
 
 struct Options {
   std::string meshes, clusters, out, loo_report;
-  bool gsnet_scale = false;
+  bool gsnet_scale = false, recluster = false;
   double input_scale = 0;
   int max_components = shape::PcaOptions{}.max_components;
   double explained_variance = shape::PcaOptions{}.explained_variance;
@@ -43,6 +45,9 @@ shapekit::Command cmd(
                      "prior cars of the whole set's covariance mixed into each cluster's (0: none)")
           ->capture_default_str()
           ->check(shapekit::finite_range(0, 1e9));
+      app.add_flag("--loo-recluster", o->recluster,
+                   "also score divide-and-conquer with the clustering refitted without each held-out car "
+                   "(k-means as recorded in clusters.json, once per car)");
       app.add_option("--loo-report", o->loo_report,
                      "also write the leave-one-out table (Markdown) to this file");
       return [o] {
@@ -57,7 +62,21 @@ shapekit::Command cmd(
         opt.shrinkage = o->shrinkage;
         const shape::ShapeSpace space = shape::build_shape_space(set, c, opt);
         shape::write_shape_bundle(o->out, space, o->gsnet_scale ? kGsnetScale : 1.0);
-        const std::string table = shape::loo_table(space);
+        std::string table = shape::loo_table(space);
+        if (o->recluster) {
+          shape::ClusterOptions co;
+          co.k = c.k;
+          co.kmeans.restarts = c.restarts;
+          co.kmeans.seed = c.seed;
+          co.normalization = c.normalization;
+          const shape::ReclusteredLoo r = shape::leave_one_out_reclustered(set.X, co, opt);
+          char line[200];
+          std::snprintf(line, sizeof line,
+                        "\nDivide-and-conquer, clusters refitted without the held-out car: %.2f mm "
+                        "(smallest fold cluster %d to %d cars)\n",
+                        r.divide_conquer.mean(), r.smallest.minCoeff(), r.smallest.maxCoeff());
+          table += line;
+        }
         if (!o->loo_report.empty()) shape::write_text_atomically(o->loo_report, table);
         std::cout << o->out << ": " << space.clusters.size() << " clusters, components";
         for (const auto& k : space.clusters) std::cout << " " << k.pca.size();

@@ -40,9 +40,27 @@ PcaModel fit_cluster_pca(const Eigen::MatrixXd& Xk, const Eigen::MatrixXd& Xall,
   if (!(m.total_variance > 0)) return m;
   // Z's rows bound S's rank; select_components' samples − 1 cap is then no cap.
   const Eigen::Index r = select_components(all, Z.rows() + 1, options);
-  m.components = svd.matrixV().leftCols(r).transpose();
-  fix_component_signs(m.components);
-  m.variance = all.head(r);
+  // A cluster with fewer directions of its own than slots keeps them all, so that it still represents its
+  // members exactly, and the set fills the remaining slots where the cluster has no variance at all.
+  const PcaModel own = [&] {
+    PcaOptions every = options;
+    every.explained_variance = 1.0;
+    every.max_components = static_cast<int>(r);
+    return fit_pca(Xk, every);
+  }();
+  Eigen::MatrixXd B(r, Xk.cols());
+  if (own.size() >= r) {
+    B = svd.matrixV().leftCols(r).transpose();
+  } else {
+    const Eigen::MatrixXd& Q = own.components;  // orthonormal rows
+    const Eigen::MatrixXd Zc = Z - (Z * Q.transpose()) * Q;
+    Eigen::BDCSVD<Eigen::MatrixXd> fill(Zc, Eigen::ComputeThinV);
+    B.topRows(Q.rows()) = Q;
+    B.bottomRows(r - Q.rows()) = fill.matrixV().leftCols(r - Q.rows()).transpose();
+  }
+  fix_component_signs(B);
+  m.components = B;
+  m.variance = (Z * B.transpose()).colwise().squaredNorm().transpose();  // S along each component
   m.variance_ratio = m.variance / m.total_variance;
   return m;
 }

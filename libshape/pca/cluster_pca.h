@@ -13,13 +13,19 @@ namespace shape {
 // only). tau = options.shrinkage, in prior cars:
 //   mean = Xk's mean (not shrunk),
 //   S    = (Ykᵀ Yk + tau · Cg) / (m − 1 + tau),   Yk = Xk centred, Cg = the covariance of Xall (divisor n − 1),
-// components = the leading eigenvectors of S by fit_pca's rule (the fewest reaching
+// r = the number of components, by fit_pca's rule on S's eigenvalues (the fewest reaching
 // options.explained_variance of S's trace, at most options.max_components, never a direction of negligible
-// variance) — the members − 1 cap of fit_pca does not apply where tau > 0, since S then has rank up to
-// (m − 1) + (n − 1). variance = S's eigenvalues along the components, variance_ratio = variance / trace S,
-// total_variance = trace S. Each component's largest-magnitude entry is positive. tau = 0 is fit_pca(Xk,
-// options) bit for bit (Xall is then not read). The weight of the set, tau / (m − 1 + tau), falls as the
-// cluster grows: a cluster of 6 at tau = 40 takes 89 % of its covariance from the set, one of 33 takes 56 %.
+// variance; fit_pca's members − 1 cap does not apply where tau > 0, since S then has rank up to
+// (m − 1) + (n − 1)). The components are
+//   - where the cluster has at least r directions of its own: S's r leading eigenvectors;
+//   - where it has q < r (m − 1 < r, a small cluster): its own q principal directions first, so that it
+//     still represents its members exactly, then the r − q leading eigenvectors of S restricted to their
+//     orthogonal complement (where the cluster has no variance, S is the set's covariance there).
+// variance = S along each component (vᵀ S v: S's eigenvalues in the first case, not sorted in the second),
+// variance_ratio = variance / trace S, total_variance = trace S. Each component's largest-magnitude entry is
+// positive. tau = 0 is fit_pca(Xk, options) bit for bit (Xall is then not read). The set's weight in a large
+// cluster, tau / (m − 1 + tau), falls as the cluster grows: at tau = 40 a cluster of 33 takes 56 % of its
+// covariance from the set, one of 11 takes 80 %.
 // Throws shape::Error when Xk or Xall is empty or non-finite, their column counts differ, tau is negative or
 // not finite, or what fit_pca throws.
 PcaModel fit_cluster_pca(const Eigen::MatrixXd& Xk, const Eigen::MatrixXd& Xall, const PcaOptions& options);
