@@ -81,6 +81,7 @@ TEST(LeaveOneOut, SeparateSubspacesFavourDivideAndConquer) {
   labels << Eigen::VectorXi::Zero(12), Eigen::VectorXi::Ones(12);
   shape::PcaOptions o;
   o.explained_variance = 1.0;
+  o.shrinkage = 0;  // each cluster on its own (test_cluster_pca.cpp has the shrunk folds)
   const shape::LooComparison c = shape::leave_one_out_comparison(X, labels, o);
   EXPECT_EQ(c.single_components, 6);
   EXPECT_LT(c.divide_conquer.maxCoeff(), 1e-6);
@@ -100,6 +101,7 @@ TEST(LeaveOneOut, EqualsExplicitRefit) {
   shape::PcaOptions o;
   o.explained_variance = 0.8;
   o.max_components = 4;
+  o.shrinkage = 0;  // the downdated folds
   const shape::LooComparison c = shape::leave_one_out_comparison(X, labels, o);
   for (int i = 0; i < 14; ++i) {
     std::vector<int> rows;
@@ -148,6 +150,7 @@ TEST(LeaveOneOut, DowndateEqualsRefitOnRandomAndRepeatedData) {
       shape::PcaOptions o;
       o.explained_variance = ev;
       o.max_components = 6;
+      o.shrinkage = 0;  // the downdated folds
       const shape::LooComparison c = shape::leave_one_out_comparison(X, labels, o);
       shape::PcaOptions single = o;
       single.max_components = c.single_components;
