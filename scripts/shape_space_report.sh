@@ -6,6 +6,8 @@
 #   2. the explained-variance threshold sweep (LOO error vs components) on the default clustering;
 #   3. our inertia against scikit-learn's KMeans(n_clusters=4, n_init=10);
 #   4. one PCA at a few component counts, and GSNet's own released bundle, under the same error measure.
+# Its tables are GSNet's design, each cluster's PCA on its own (--shrinkage 0); scripts/dnc_loo_report.sh
+# measures the shrinkage.
 # Usage: scripts/shape_space_report.sh [SHAPEKIT] [MESHES] [INPUT_SCALE] [WORKDIR]
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
@@ -23,7 +25,7 @@ echo "## 1. clustering normalization (k = 4, 100 restarts, seed 0)"
 for n in none center center-scale; do
   "$cli" cluster --meshes "$meshes" --input-scale "$scale" --k 4 --normalize "$n" "${models_opt[@]}" --out "$work/$n"
   "$cli" pca --meshes "$meshes" --clusters "$work/$n/clusters.json" --out "$work/$n/bundle" \
-    --loo-report "$work/$n/loo.md" > /dev/null
+    --shrinkage 0 --loo-report "$work/$n/loo.md" > /dev/null
   echo "### --normalize $n"
   cat "$work/$n/loo.md"
 done
@@ -54,7 +56,7 @@ echo "| threshold | components | LOO divide-and-conquer (mm) | LOO single PCA (m
 echo "|---|---|---|---|"
 for t in 0.5 0.7 0.8 0.85 0.9 0.95 0.98 1.0; do
   "$cli" pca --meshes "$meshes" --clusters "$work/center/clusters.json" --out "$work/sweep-$t" \
-    --explained-variance "$t" > /dev/null
+    --shrinkage 0 --explained-variance "$t" > /dev/null
   "$py" -c "import json,sys; j=json.load(open(sys.argv[1])); l=j['loo_mm']; \
 print('| $t | %s = %d | %.2f | %.2f |' % (' + '.join(str(c['n_components']) for c in j['clusters']), \
 l['single_pca_components'], l['divide_and_conquer'], l['single_pca']))" "$work/sweep-$t/basis.json"

@@ -187,6 +187,27 @@ class DowndateFolds {
   Eigen::MatrixXd U_;       // its eigenvectors, as columns
 };
 
+// An orthonormal basis (d × q, columns) of the span of X's rows about their mean, and each row's
+// coordinates in it (n × q): X.row(i) − mean = coordinates.row(i) · basisᵀ, to rounding.
+struct RowSpan {
+  Eigen::MatrixXd basis, coordinates;
+};
+
+RowSpan row_span(const Eigen::MatrixXd& X) {
+  const Eigen::MatrixXd Y = X.rowwise() - X.colwise().mean();
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Y * Y.transpose());
+  const Eigen::VectorXd& lambda = eig.eigenvalues();  // increasing
+  const double floor = 1e-13 * std::max(lambda.maxCoeff(), 0.0);
+  Eigen::Index q = 0;
+  while (q < lambda.size() && lambda[lambda.size() - 1 - q] > floor) ++q;
+  RowSpan s;
+  const Eigen::MatrixXd U = eig.eigenvectors().rightCols(q);
+  const Eigen::ArrayXd root = lambda.tail(q).array().sqrt();
+  s.basis = (Y.transpose() * U).array().rowwise() / root.transpose();
+  s.coordinates = U.array().rowwise() * root.transpose();
+  return s;
+}
+
 }  // namespace
 
 double mean_vertex_error_mm(const Eigen::RowVectorXd& a, const Eigen::RowVectorXd& b) {
@@ -235,6 +256,7 @@ LooComparison leave_one_out_comparison(const Eigen::MatrixXd& X, const Eigen::Ve
     fold_of[c] = static_cast<int>(cluster_folds.size());
     cluster_folds.emplace_back(X, members[c]);
   }
+  const RowSpan span = options.shrinkage > 0 ? row_span(X) : RowSpan{};
   const PcaModel global = fit_pca(X, single);
   out.single_pca_fit.resize(n);
   for (int i = 0; i < n; ++i) out.single_pca_fit[i] = projection_error_mm(global, X.row(i));
@@ -255,15 +277,19 @@ LooComparison leave_one_out_comparison(const Eigen::MatrixXd& X, const Eigen::Ve
     } else if (f >= 0) {
       out.divide_conquer[i] = cluster_folds[f].error_mm(local[i], options, &out.divide_components[i]);
     } else {
-      // Shrunk bases are refitted explicitly: the fold's target covariance is the other cars' as well.
+      // Shrunk bases are refitted explicitly (the fold's target covariance is the other cars' as well), in
+      // the coordinates of the set's span: every centred row lies in it, so the fit and the residual are
+      // those of the full coordinates, at (n − 1) columns instead of d.
       std::vector<int> cluster_rest, rest;
       for (int j = 0; j < n; ++j) {
         if (j == i) continue;
         rest.push_back(j);
         if (labels[j] == labels[i]) cluster_rest.push_back(j);
       }
-      const PcaModel m = fit_cluster_pca(select_rows(X, cluster_rest), select_rows(X, rest), options);
-      out.divide_conquer[i] = projection_error_mm(m, X.row(i));
+      const PcaModel m = fit_cluster_pca(select_rows(span.coordinates, cluster_rest),
+                                         select_rows(span.coordinates, rest), options);
+      const Eigen::RowVectorXd r = m.reconstruct(m.project(span.coordinates.row(i))) - span.coordinates.row(i);
+      out.divide_conquer[i] = mean_vertex_error_mm(r * span.basis.transpose(), Eigen::RowVectorXd::Zero(X.cols()));
       out.divide_components[i] = m.size();
     }
   }
