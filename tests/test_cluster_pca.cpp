@@ -130,6 +130,35 @@ TEST(ClusterPca, ComponentChoiceIsDeterministicAndCapped) {
       }
 }
 
+// Mirror of a flattened mesh of 8 vertices whose pairs are (0 1) (2 3) ...: swap each pair, negate x.
+Eigen::RowVectorXd mirrored(const Eigen::RowVectorXd& v) {
+  Eigen::RowVectorXd out(v.size());
+  for (int p = 0; p < 8; p += 2)
+    for (int c = 0; c < 3; ++c) {
+      const double sign = c == 0 ? -1.0 : 1.0;
+      out[3 * p + c] = sign * v[3 * (p + 1) + c];
+      out[3 * (p + 1) + c] = sign * v[3 * p + c];
+    }
+  return out;
+}
+
+// Every component is a combination of the data's rows, so mirror-symmetric cars give symmetric bases, for a
+// large cluster (shrunk eigenvectors) and a small one (own directions, then the set's).
+TEST(ClusterPca, SymmetricInputsGiveSymmetricBases) {
+  Eigen::MatrixXd X = gaussian(30, 24, 1.0, 8);
+  for (Eigen::Index i = 0; i < X.rows(); ++i) X.row(i) = 0.5 * (X.row(i) + mirrored(X.row(i)));
+  shape::PcaOptions o;
+  o.max_components = 6;
+  o.explained_variance = 1.0;
+  for (int m : {3, 20}) {
+    const shape::PcaModel p = shape::fit_cluster_pca(X.topRows(m), X, o);
+    ASSERT_EQ(p.size(), 6) << m;
+    EXPECT_LT((p.mean - mirrored(p.mean)).cwiseAbs().maxCoeff(), 1e-12);
+    for (int c = 0; c < p.size(); ++c)
+      EXPECT_LT((p.components.row(c) - mirrored(p.components.row(c))).cwiseAbs().maxCoeff(), 1e-9) << m;
+  }
+}
+
 TEST(ClusterPca, BadInput) {
   const Eigen::MatrixXd X = gaussian(10, 9, 1.0, 5);
   shape::PcaOptions o;
