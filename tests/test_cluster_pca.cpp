@@ -34,12 +34,6 @@ Eigen::MatrixXd blobs(int d, unsigned seed) {
   return X;
 }
 
-Eigen::MatrixXd rows_of(const Eigen::MatrixXd& X, const std::vector<int>& rows) {
-  Eigen::MatrixXd out(static_cast<Eigen::Index>(rows.size()), X.cols());
-  for (std::size_t r = 0; r < rows.size(); ++r) out.row(static_cast<Eigen::Index>(r)) = X.row(rows[r]);
-  return out;
-}
-
 double projector_distance(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
   return (A.transpose() * A - B.transpose() * B).cwiseAbs().maxCoeff();
 }
@@ -184,7 +178,7 @@ double fold_reference_mm(const Eigen::MatrixXd& X, const Eigen::VectorXi& labels
     rest.push_back(j);
     if (labels[j] == labels[held]) mates.push_back(j);
   }
-  const shape::PcaModel m = shape::fit_cluster_pca(rows_of(X, mates), rows_of(X, rest), o);
+  const shape::PcaModel m = shape::fit_cluster_pca(shape::select_rows(X, mates), shape::select_rows(X, rest), o);
   return shape::mean_vertex_error_mm(x, m.reconstruct(m.project(x)));
 }
 
@@ -229,13 +223,13 @@ TEST(ReclusteredLoo, HeldOutCarTakesNoPartInClusteringOrBasis) {
     std::vector<int> rest;
     for (int j = 0; j < data.rows(); ++j)
       if (j != held) rest.push_back(j);
-    const shape::KMeansResult km = shape::kmeans(rows_of(data, rest), co.k, co.kmeans);
+    const shape::KMeansResult km = shape::kmeans(shape::select_rows(data, rest), co.k, co.kmeans);
     Eigen::Index c = 0;
     (km.centers.rowwise() - data.row(held)).rowwise().squaredNorm().minCoeff(&c);
     std::vector<int> mates;
     for (std::size_t a = 0; a < rest.size(); ++a)
       if (km.labels[static_cast<Eigen::Index>(a)] == c) mates.push_back(rest[a]);
-    const shape::PcaModel m = shape::fit_cluster_pca(rows_of(data, mates), rows_of(data, rest), o);
+    const shape::PcaModel m = shape::fit_cluster_pca(shape::select_rows(data, mates), shape::select_rows(data, rest), o);
     return shape::mean_vertex_error_mm(data.row(held), m.reconstruct(m.project(data.row(held))));
   };
   const shape::ReclusteredLoo r = shape::leave_one_out_reclustered(X, co, o);

@@ -12,12 +12,6 @@
 namespace shape {
 namespace {
 
-Eigen::MatrixXd select_rows(const Eigen::MatrixXd& X, const std::vector<int>& rows) {
-  Eigen::MatrixXd out(static_cast<Eigen::Index>(rows.size()), X.cols());
-  for (std::size_t r = 0; r < rows.size(); ++r) out.row(static_cast<Eigen::Index>(r)) = X.row(rows[r]);
-  return out;
-}
-
 // mean_vertex_error_mm on raw storage, so the retrieval's n^2 pairs read contiguous columns of X^T instead
 // of copying strided rows of X.
 double vertex_error_mm(const double* a, const double* b, Eigen::Index nv) {
@@ -209,6 +203,12 @@ RowSpan row_span(const Eigen::MatrixXd& X) {
 }
 
 }  // namespace
+
+Eigen::MatrixXd select_rows(const Eigen::MatrixXd& X, const std::vector<int>& rows) {
+  Eigen::MatrixXd out(static_cast<Eigen::Index>(rows.size()), X.cols());
+  for (std::size_t r = 0; r < rows.size(); ++r) out.row(static_cast<Eigen::Index>(r)) = X.row(rows[r]);
+  return out;
+}
 
 double mean_vertex_error_mm(const Eigen::RowVectorXd& a, const Eigen::RowVectorXd& b) {
   if (a.size() != b.size() || a.size() % 3 != 0 || a.size() == 0)

@@ -13,6 +13,9 @@ namespace shape {
 // the coordinates are metres. Throws shape::Error when the lengths differ or are not 3 per vertex.
 double mean_vertex_error_mm(const Eigen::RowVectorXd& a, const Eigen::RowVectorXd& b);
 
+// The given rows of X, in that order (|rows| × X.cols()); indices are not checked.
+Eigen::MatrixXd select_rows(const Eigen::MatrixXd& X, const std::vector<int>& rows);
+
 struct LooComparison {
   // Per row of X, millimetres; NaN where undefined (divide-and-conquer for a car alone in its cluster).
   Eigen::VectorXd retrieval;          // the closest other car (by this same error: the best retrieval can do)

@@ -11,16 +11,6 @@
 #include "libshape/pca/leave_one_out.h"
 
 namespace shape {
-namespace {
-
-Eigen::MatrixXd rows_of(const Eigen::MatrixXd& X, const std::vector<int>& rows) {
-  Eigen::MatrixXd out(static_cast<Eigen::Index>(rows.size()), X.cols());
-  for (std::size_t r = 0; r < rows.size(); ++r) out.row(static_cast<Eigen::Index>(r)) = X.row(rows[r]);
-  return out;
-}
-
-}  // namespace
-
 ReclusteredLoo leave_one_out_reclustered(const Eigen::MatrixXd& X, const ClusterOptions& cluster,
                                          const PcaOptions& pca) {
   const int n = static_cast<int>(X.rows());
@@ -37,13 +27,13 @@ ReclusteredLoo leave_one_out_reclustered(const Eigen::MatrixXd& X, const Cluster
     std::vector<int> rest;
     for (int j = 0; j < n; ++j)
       if (j != i) rest.push_back(j);
-    const KMeansResult km = kmeans(rows_of(Y, rest), cluster.k, cluster.kmeans);
+    const KMeansResult km = kmeans(select_rows(Y, rest), cluster.k, cluster.kmeans);
     Eigen::Index c = 0;
     (km.centers.rowwise() - Y.row(i)).rowwise().squaredNorm().minCoeff(&c);
     std::vector<int> members;
     for (std::size_t a = 0; a < rest.size(); ++a)
       if (km.labels[static_cast<Eigen::Index>(a)] == c) members.push_back(rest[a]);
-    const PcaModel m = fit_cluster_pca(rows_of(X, members), rows_of(X, rest), pca);
+    const PcaModel m = fit_cluster_pca(select_rows(X, members), select_rows(X, rest), pca);
     out.divide_conquer[i] = mean_vertex_error_mm(X.row(i), m.reconstruct(m.project(X.row(i))));
     out.cluster[i] = static_cast<int>(c);
     out.components[i] = m.size();
