@@ -353,10 +353,12 @@ TEST(DeformToTemplate, SymmetricConversionIsExactlyMirrorSymmetric) {
 // orientation barrier and repair and the thin-part weights, which came later, turned off: the short stages
 // end below repeat_below_iou, so the thin-part weights would apply), and the option recorded in the sidecar
 // either way. The sum is that of the float SIMD rasterizer (issue 17, fourth round), bit-identical on AVX2
-// and AVX-512 (CPUs without FMA round differently); with 6809297's double-precision rasterizer it was
+// and AVX-512 (CPUs without FMA round differently), with the nearest points of mesh/closest_point_tree.h's
+// own hierarchy (0.6.0; CGAL's AABB tree, which rounds differently, gave (22.921109583095948,
+// −5.3107760026785353, −116.61439850074731)); with 6809297's double-precision rasterizer it was
 // (36.095401354613266, −1.7560646734522156, −122.84543821404554), the same run's train IoU 0.8556 against
-// 0.8573 now: the float rounding moves the vertices along the surface, where the silhouettes do not hold
-// them, not the fit.
+// 0.8573 with the float one: rounding moves the vertices along the surface, where the silhouettes do not
+// hold them, not the fit.
 TEST(DeformCli, NoSymmetryGivesTheOldResultAndTheSettingIsRecorded) {
   shape::test::TempDir dir("symmetry");
   Eigen::MatrixXd B;
@@ -378,7 +380,7 @@ TEST(DeformCli, NoSymmetryGivesTheOldResultAndTheSettingIsRecorded) {
   shape::read_mesh(dir / "off" / "box.obj", V, F);
   std::cout.precision(17);
   std::cout << "--no-symmetry vertex sum: " << V.colwise().sum() << "\n";
-  const Eigen::RowVector3d expected(22.921109583095948, -5.3107760026785353, -116.61439850074731);
+  const Eigen::RowVector3d expected(23.269245532218598, -5.5577581619849754, -116.09805475425186);
   const std::string simd =
       shape::soft_raster_simd_targets().empty() ? "" : shape::soft_raster_simd_targets()[0];
   if (simd == "AVX2" || simd == "AVX3")
