@@ -264,3 +264,28 @@ TEST(ClusterPca, OptionsRecord) {
 }
 
 }  // namespace
+
+// Above kMaxShrunkFoldModels cars the shrunk divide-and-conquer folds are left out (n/a), not run for hours;
+// without shrinkage the downdate still gives them, and the other columns are there either way.
+TEST(LeaveOneOut, ShrunkFoldsAreLeftOutAboveTheSizeLimit) {
+  const int n = shape::kMaxShrunkFoldModels + 1;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> g(0.0, 1.0);
+  Eigen::MatrixXd X(n, 12);
+  Eigen::VectorXi labels(n);
+  for (int i = 0; i < n; ++i) {
+    labels[i] = i % 2;
+    for (int j = 0; j < X.cols(); ++j) X(i, j) = g(rng) + (labels[i] ? 3.0 : 0.0);
+  }
+  shape::PcaOptions o;
+  o.max_components = 3;
+  const shape::LooComparison shrunk = shape::leave_one_out_comparison(X, labels, o);
+  EXPECT_TRUE(shrunk.divide_conquer.array().isNaN().all());
+  EXPECT_TRUE(shrunk.single_pca.allFinite());
+  EXPECT_TRUE(shrunk.divide_conquer_fit.allFinite());
+  o.shrinkage = 0;
+  EXPECT_TRUE(shape::leave_one_out_comparison(X, labels, o).divide_conquer.allFinite());
+  Eigen::MatrixXd Y = X.topRows(n - 2);
+  o.shrinkage = 40;
+  EXPECT_TRUE(shape::leave_one_out_comparison(Y, labels.head(n - 2), o).divide_conquer.allFinite());
+}

@@ -271,7 +271,7 @@ LooComparison leave_one_out_comparison(const Eigen::MatrixXd& X, const Eigen::Ve
     out.retrieval[i] = best;
     out.single_pca[i] = folds.error_mm(i, single);
     const int f = fold_of[labels[i]];
-    if (members[labels[i]].size() < 2) {
+    if (members[labels[i]].size() < 2 || (f < 0 && n > kMaxShrunkFoldModels)) {
       out.divide_conquer[i] = std::numeric_limits<double>::quiet_NaN();
       out.divide_components[i] = 0;
     } else if (f >= 0) {

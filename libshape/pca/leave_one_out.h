@@ -16,8 +16,12 @@ double mean_vertex_error_mm(const Eigen::RowVectorXd& a, const Eigen::RowVectorX
 // The given rows of X, in that order (|rows| × X.cols()); indices are not checked.
 Eigen::MatrixXd select_rows(const Eigen::MatrixXd& X, const std::vector<int>& rows);
 
+// Above this many cars the shrunk divide-and-conquer folds are not computed (leave_one_out_comparison).
+constexpr int kMaxShrunkFoldModels = 400;
+
 struct LooComparison {
-  // Per row of X, millimetres; NaN where undefined (divide-and-conquer for a car alone in its cluster).
+  // Per row of X, millimetres; NaN where undefined (divide-and-conquer for a car alone in its cluster) or
+  // not computed (divide-and-conquer with shrinkage over more than kMaxShrunkFoldModels cars).
   Eigen::VectorXd retrieval;          // the closest other car (by this same error: the best retrieval can do)
   Eigen::VectorXd single_pca;         // one PCA over all other cars, single_components components
   Eigen::VectorXd divide_conquer;     // its cluster's PCA refitted without it (fit_cluster_pca, same
@@ -35,7 +39,9 @@ struct LooComparison {
 // car took part in the clustering `labels` came from; leave_one_out_reclustered does not). Each fold
 // equals refitting fit_pca without the car (up to rounding) but costs O(n d + n^2) after one O(n^2 d + n^3)
 // decomposition per space (d = X.cols()), so the whole comparison is O(n^2 d + n^3), not O(n^4); with
-// options.shrinkage > 0 each divide-and-conquer fold is an explicit fit_cluster_pca (O(n^2 d) per fold).
+// options.shrinkage > 0 each divide-and-conquer fold is an explicit fit_cluster_pca (O(n^3) per fold in the
+// set's span, O(n^4) in all), so above kMaxShrunkFoldModels cars those folds are left out (NaN), which keeps
+// the comparison under a few minutes (docs/shape_space.md; shrinkage 0 keeps the downdate for any size).
 // Throws shape::Error when labels do not match X, a label is negative, or X has fewer than 2 rows.
 LooComparison leave_one_out_comparison(const Eigen::MatrixXd& X, const Eigen::VectorXi& labels,
                                        const PcaOptions& options = {});
