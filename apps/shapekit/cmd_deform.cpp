@@ -39,10 +39,11 @@ struct Options {
   std::string out, templ, schedule = "default", init, cameras, init_mesh, mirror_plane = "search";
   int views = 0, res = 0, iters = 0, threads = 2, views_per_iteration = -1, surface_views = 0,
       surface_res = 0, plateau_window = -1, surface_query_interval = 0, orientation_repair_rounds = -1,
-      max_stage_repeats = -1, untangle_rounds = -1;
+      max_stage_repeats = -1, untangle_rounds = -1, completeness_samples = 0, completeness_stages = 0,
+      completeness_query_interval = 0;
   double surface_weight = -1, repeat_below_iou = -1, plateau_min_gain = -1, orientation_weight = -1,
          repeat_min_gain = -1, laplacian_weight = -1, flatten_weight = -1, thin_laplacian_weight = -1,
-         thin_flatten_weight = -1;
+         thin_flatten_weight = -1, completeness_weight = -1;
   unsigned seed = 0;
   bool reference = false, no_symmetry = false, full_surface_queries = false;
   shape::PrepareOptions prepare;
@@ -69,6 +70,10 @@ shape::DeformOptions make_options(const Options& o) {
   if (o.surface_res > 0) d.surface_resolution = o.surface_res;
   if (o.full_surface_queries) d.surface_half_queries = false;
   if (o.surface_query_interval > 0) d.surface_query_interval = o.surface_query_interval;
+  if (o.completeness_weight >= 0) d.completeness_weight = o.completeness_weight;
+  if (o.completeness_samples > 0) d.completeness_samples = o.completeness_samples;
+  if (o.completeness_stages > 0) d.completeness_stages = o.completeness_stages;
+  if (o.completeness_query_interval > 0) d.completeness_query_interval = o.completeness_query_interval;
   if (o.plateau_window >= 0) d.plateau_window = o.plateau_window;
   if (o.plateau_min_gain >= 0) d.plateau_min_gain = o.plateau_min_gain;
   d.mirror_plane = nlohmann::json(o.mirror_plane).get<shape::MirrorPlane>();
@@ -154,6 +159,20 @@ shapekit::Command cmd(
       app.add_option(
              "--surface-query-interval", o->surface_query_interval,
              "re-query the 3D term's nearest points every N steps, keeping them in between (default 1)")
+          ->check(shapekit::int_range(1, 1000000));
+      app.add_option("--completeness-weight", o->completeness_weight,
+                     "weight of the term pulling the mesh towards samples of the CAD's outer surface (the "
+                     "3D term's other direction; 0: off, the default)")
+          ->check(shapekit::finite_range(0.0, 1e6));
+      app.add_option("--completeness-samples", o->completeness_samples,
+                     "points drawn over the CAD for that term, the visible ones kept (default 4000)")
+          ->check(shapekit::int_range(1, 10000000));
+      app.add_option("--completeness-stages", o->completeness_stages,
+                     "that term is on in the last N stages of the schedule (default 2)")
+          ->check(shapekit::int_range(1, 1000));
+      app.add_option("--completeness-query-interval", o->completeness_query_interval,
+                     "re-query that term's nearest mesh points every N steps, keeping them in between "
+                     "(default 5)")
           ->check(shapekit::int_range(1, 1000000));
       app.add_option("--plateau-window", o->plateau_window,
                      "early stopping: end a stage once the mean loss of its last N steps is not below the "

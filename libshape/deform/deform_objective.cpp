@@ -32,7 +32,7 @@ std::vector<double> flip_left_right(const std::vector<double>& image, int res) {
 namespace {
 
 const DeformObjectiveWeights& checked(const DeformObjectiveWeights& w) {
-  for (double x : {w.laplacian, w.flatten, w.surface, w.orientation})
+  for (double x : {w.laplacian, w.flatten, w.surface, w.orientation, w.completeness})
     if (!(x >= 0 && std::isfinite(x))) throw Error("deform objective: loss weights must be finite and ≥ 0");
   return w;
 }
@@ -42,7 +42,8 @@ const DeformObjectiveWeights& checked(const DeformObjectiveWeights& w) {
 DeformObjective::DeformObjective(const Eigen::MatrixXd& cadV, const Eigen::MatrixXi& cadF,
                                  const Eigen::MatrixXd& templV, const Eigen::MatrixXi& templF,
                                  std::vector<Camera> cameras, const DeformObjectiveWeights& weights,
-                                 const std::vector<bool>& surface_faces)
+                                 const std::vector<bool>& surface_faces,
+                                 const Eigen::MatrixXd& completeness_samples)
     : cadV_(cadV),
       cadF_(cadF),
       F_(templF),
@@ -53,7 +54,25 @@ DeformObjective::DeformObjective(const Eigen::MatrixXd& cadV, const Eigen::Matri
       templV_(templV) {
   if (cameras_.empty()) throw Error("deform objective: need at least one camera");
   if (w_.surface > 0) surface_.emplace(cadV, cadF, surface_faces, w_.surface_epsilon);
+  if (completeness_samples.size() > 0)
+    completeness_.emplace(completeness_samples, templF, n_, w_.surface_epsilon);
+  set_completeness_weight(w_.completeness);
   set_orientation_weight(w_.orientation);
+}
+
+void DeformObjective::set_completeness_weight(double w) {
+  if (!(w >= 0 && std::isfinite(w))) throw Error("deform objective: loss weights must be finite and ≥ 0");
+  if (w > 0 && !completeness_) throw Error("deform objective: a completeness weight without samples");
+  w_.completeness = w;
+}
+
+void DeformObjective::set_completeness_mirror(bool on) {
+  if (completeness_) completeness_->set_mirror(on);
+}
+
+void DeformObjective::set_completeness_query_interval(int interval) {
+  if (interval < 1) throw Error("deform objective: completeness query interval must be ≥ 1");
+  if (completeness_) completeness_->set_query_interval(interval);
 }
 
 void DeformObjective::set_orientation_weight(double w) {
@@ -149,8 +168,9 @@ DeformLoss DeformObjective::evaluate(const Eigen::MatrixXd& V, const std::vector
   L.flatten = reg_.accumulate_flatten(V, w_.flatten, &dE_dV);
   if (surface_) L.surface = surface_->accumulate(V, w_.surface, &dE_dV);
   if (w_.orientation > 0) L.orientation = orientation_->accumulate(V, w_.orientation, &dE_dV);
+  if (w_.completeness > 0) L.completeness = completeness_->accumulate(V, w_.completeness, &dE_dV);
   L.total = L.iou + w_.laplacian * L.laplacian + w_.flatten * L.flatten + w_.surface * L.surface +
-            w_.orientation * L.orientation;
+            w_.orientation * L.orientation + w_.completeness * L.completeness;
   return L;
 }
 

@@ -2,8 +2,9 @@
 // The objective the conversion minimizes, one value and gradient per step:
 //   E(V) = mean over the step's views of (1 − IoU(soft silhouette of (V, F), CAD's hard silhouette))
 //        + w_lap · Laplacian(V) + w_flat · flatten(V) + w_surf · (3D term)(V) + w_or · orientation(V)
+//        + w_comp · completeness(V)
 // (render/soft_rasterize.h, render/neg_iou_loss.h, deform/mesh_regularizers.h, deform/surface_attraction.h,
-// deform/orientation_barrier.h).
+// deform/orientation_barrier.h, deform/surface_completeness.h).
 // The CAD's silhouettes (the targets) are rendered once per stage by set_stage(); buffers are reused
 // across calls, so evaluate() is not const. Views are rendered in parallel with OpenMP unless called inside
 // a parallel region; per-view gradients are summed in the given view order, so the result does not depend
@@ -16,6 +17,7 @@
 #include "libshape/deform/mesh_regularizers.h"
 #include "libshape/deform/orientation_barrier.h"
 #include "libshape/deform/surface_attraction.h"
+#include "libshape/deform/surface_completeness.h"
 #include "libshape/render/camera.h"
 #include "libshape/render/soft_rasterize.h"
 
@@ -27,10 +29,11 @@ struct DeformObjectiveWeights {
   double surface_epsilon = 0.002;   // the 3D term's ε, units of the CAD
   double orientation = 0;           // 0: no orientation barrier
   double orientation_margin = 0.1;  // the barrier's margin m (cosine between deformed and template normal)
+  double completeness = 0;          // the completeness term's weight (0: none, or not yet)
 };
 
 struct DeformLoss {
-  double iou = 0, laplacian = 0, flatten = 0, surface = 0, orientation = 0;  // unweighted terms
+  double iou = 0, laplacian = 0, flatten = 0, surface = 0, orientation = 0, completeness = 0;  // unweighted
   double total = 0;                                                          // the weighted sum E
 };
 
@@ -39,13 +42,17 @@ class DeformObjective {
   // cadV (m×3), cadF (k×3): the CAD, already in the frame of the cameras; templV (n×3), templF: the
   // template (closed, consistently oriented manifold; its face normals are the orientation barrier's
   // reference); cameras: the training views (≥ 1). surface_faces: the CAD faces the 3D term attracts to
-  // (all when empty; unused when weights.surface = 0).
-  // Throws shape::Error when cameras is empty, a weight is negative or not finite, or as MeshRegularizers
-  // and SurfaceAttraction do, and as OrientationBarrier does when weights.orientation > 0 (the barrier is
-  // built only when it is weighted, so a template with a degenerate face serves without it).
+  // (all when empty; unused when weights.surface = 0). completeness_samples: points of the CAD's outer
+  // surface (s×3, the frame of the cameras) for the completeness term (none when empty; its weight may be
+  // 0 at first and raised by set_completeness_weight, e.g. for the last stages), ε the 3D term's.
+  // Throws shape::Error when cameras is empty, a weight is negative or not finite, weights.completeness > 0
+  // without samples, or as MeshRegularizers, SurfaceAttraction and SurfaceCompleteness do, and as
+  // OrientationBarrier does when weights.orientation > 0 (the barrier is built only when it is weighted, so
+  // a template with a degenerate face serves without it).
   DeformObjective(const Eigen::MatrixXd& cadV, const Eigen::MatrixXi& cadF, const Eigen::MatrixXd& templV,
                   const Eigen::MatrixXi& templF, std::vector<Camera> cameras,
-                  const DeformObjectiveWeights& weights, const std::vector<bool>& surface_faces);
+                  const DeformObjectiveWeights& weights, const std::vector<bool>& surface_faces,
+                  const Eigen::MatrixXd& completeness_samples = Eigen::MatrixXd());
 
   // Renders the CAD's hard silhouette in every view at resolution² and sets the soft rasterizer's σ,
   // culling ε and path (render/soft_rasterize.h; tests take finite differences of the objective on the
@@ -66,6 +73,14 @@ class DeformObjective {
   // shape shows thin parts, deform/deform_to_template.h). Throws shape::Error when one is negative or not
   // finite.
   void set_regularizer_weights(double laplacian, double flatten);
+  // The completeness term's weight for the following evaluate() calls. Throws shape::Error when w is
+  // negative or not finite, or positive without completeness samples.
+  void set_completeness_weight(double w);
+  // The completeness term's side alternation for a mesh kept symmetric about x = 0 and its query interval
+  // (SurfaceCompleteness::set_mirror, set_query_interval). No effect without completeness samples. Throws
+  // shape::Error when interval < 1.
+  void set_completeness_mirror(bool on);
+  void set_completeness_query_interval(int interval);
 
   const std::vector<Camera>& cameras() const { return cameras_; }
   // The current stage's target silhouette of view v (resolution², row-major, 1 inside).
@@ -104,6 +119,7 @@ class DeformObjective {
   DeformObjectiveWeights w_;
   MeshRegularizers reg_;
   std::optional<SurfaceAttraction> surface_;
+  std::optional<SurfaceCompleteness> completeness_;
   Eigen::MatrixXd templV_;  // the barrier's reference, kept to build it when it is first weighted
   std::optional<OrientationBarrier> orientation_;
   SoftRasterSettings raster_;

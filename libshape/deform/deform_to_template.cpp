@@ -108,7 +108,7 @@ void validate_deform_options(const DeformOptions& o) {
   if (!(o.lr > 0 && std::isfinite(o.lr)) || !(o.beta1 >= 0 && o.beta1 < 1) || !(o.beta2 >= 0 && o.beta2 < 1))
     throw Error("deform: bad Adam parameters");
   for (double w : {o.laplacian_weight, o.flatten_weight, o.surface_weight, o.orientation_weight,
-                   o.thin_laplacian_weight, o.thin_flatten_weight})
+                   o.thin_laplacian_weight, o.thin_flatten_weight, o.completeness_weight})
     if (!(w >= 0) || !std::isfinite(w)) throw Error("deform: loss weights must be finite and ≥ 0");
   if (!(o.camera_distance > 0) || !std::isfinite(o.camera_distance))
     throw Error("deform: camera_distance must be positive and finite");
@@ -121,6 +121,9 @@ void validate_deform_options(const DeformOptions& o) {
     throw Error(
         "deform: bad surface term (epsilon must be > 0, views ≥ 1, resolution in [4, 4096], query interval "
         "≥ 1)");
+  if (o.completeness_weight > 0 &&
+      (o.completeness_samples < 1 || o.completeness_stages < 1 || o.completeness_query_interval < 1))
+    throw Error("deform: bad completeness term (samples, stages and query interval must be ≥ 1)");
   if (!(o.orientation_margin >= 0 && o.orientation_margin < 1) || o.orientation_repair_rounds < 0 ||
       o.orientation_repair_steps < 0)
     throw Error("deform: orientation_margin must be in [0, 1), the repair's rounds and steps ≥ 0");
@@ -190,13 +193,17 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
 
   Eigen::MatrixXd V0 = initial_shape(templV, half, o);
   std::vector<bool> surface_faces;
-  if (o.surface_weight > 0 || o.init == DeformInit::ShrinkWrap) {
-    // Only face visibility is needed; the few candidate samples outer_surface draws are not used.
-    surface_faces =
+  Eigen::MatrixXd completeness_samples;
+  const bool completeness = o.completeness_weight > 0;
+  if (o.surface_weight > 0 || o.init == DeformInit::ShrinkWrap || completeness) {
+    // Face visibility for the 3D term; the visible candidate samples for the completeness term (without
+    // it, the few candidates drawn are not used; their number does not change the faces seen).
+    OuterSurface outer =
         outer_surface(cadN, cadF,
                       sphere_cameras(o.surface_views, o.camera_distance, o.viewing_angle_deg, 0.5),
-                      o.surface_resolution, 64, o.seed, 0.0)
-            .face_seen;
+                      o.surface_resolution, completeness ? o.completeness_samples : 64, o.seed, 0.0);
+    surface_faces = std::move(outer.face_seen);
+    if (completeness) completeness_samples = std::move(outer.samples.points);
     if (o.surface_weight > 0)
       r.surface_faces = static_cast<int>(std::count(surface_faces.begin(), surface_faces.end(), true));
   }
@@ -237,8 +244,10 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
       cadN, cadF, templV, templF, std::move(cameras),
       DeformObjectiveWeights{o.laplacian_weight, o.flatten_weight, o.surface_weight, o.surface_epsilon,
                              o.orientation_weight, o.orientation_margin},
-      surface_faces);
+      surface_faces, completeness_samples);
   objective.set_mirror_partners(partner);
+  objective.set_completeness_mirror(o.symmetry && o.surface_half_queries);
+  objective.set_completeness_query_interval(o.completeness_query_interval);
   if (o.symmetry && o.surface_half_queries) objective.set_surface_mirror(mirror);
   objective.set_surface_query_interval(o.surface_query_interval);
   ViewSampler sampler(static_cast<int>(rendered.size()), per_step, o.seed);
@@ -265,8 +274,11 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
     }
     return std::accumulate(iou.begin(), iou.end(), 0.0) / static_cast<double>(cams.size());
   };
-  for (const DeformStage& stage : o.stages) {
+  for (size_t s = 0; s < o.stages.size(); ++s) {
+    const DeformStage& stage = o.stages[s];
     objective.set_stage(stage.resolution, stage.sigma, o.cull_eps);
+    if (completeness && s + o.completeness_stages >= o.stages.size())
+      objective.set_completeness_weight(o.completeness_weight);
     for (int round = 0;; ++round) {
       std::vector<double> step_loss;
       for (int it = 0; it < stage.iterations; ++it) {

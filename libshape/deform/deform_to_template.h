@@ -102,6 +102,17 @@ struct DeformOptions {
   // The 3D term's nearest points re-queried every surface_query_interval steps, the steps between keeping
   // each vertex's last one (SurfaceAttraction::set_query_interval). 1: every step.
   int surface_query_interval = 1;
+  // Completeness term (deform/surface_completeness.h): fixed points of the CAD's outer surface pull the
+  // nearest point of the deforming mesh, the other direction of the 3D term (its ε, surface_epsilon).
+  // completeness_samples points are drawn over the whole CAD and those the 3D term's views see kept; the
+  // term is on in the last completeness_stages stages of the schedule (all of them when it has fewer; the
+  // repeats of those stages and the orientation repair too), its correspondences re-queried every
+  // completeness_query_interval steps and kept in between. Symmetric conversions with
+  // surface_half_queries take one side's samples per query, the side alternating. Weight 0: off.
+  double completeness_weight = 0;
+  int completeness_samples = 4000;
+  int completeness_stages = 2;
+  int completeness_query_interval = 5;
   // Orientation barrier (deform/orientation_barrier.h): faces kept turned the way the template's are, the
   // penalty starting when the cosine between a face's normal and its template normal falls below the
   // margin. It keeps the correspondence from folding (faces flipped against the template, counted by
@@ -208,7 +219,8 @@ struct DeformResult {
 // stage, a stage's resolution outside [4, 4096], σ not > 0 or iterations < 0, lr not positive and finite,
 // β outside [0, 1), a weight negative or not finite, camera_distance not positive, viewing angle outside
 // (0, 90), view_phase not finite, cull_eps outside [0, 0.5), the 3D term on with ε not > 0, surface_views
-// < 1, surface_resolution outside [4, 4096] or surface_query_interval < 1, plateau_window < 0, plateau_min_gain negative or not finite,
+// < 1, surface_resolution outside [4, 4096] or surface_query_interval < 1, the completeness term on with
+// completeness_samples, completeness_stages or completeness_query_interval < 1, plateau_window < 0, plateau_min_gain negative or not finite,
 // stage_end_lr outside (0, 1], a camera angle not finite or at distance ≤ 0, repeat_below_iou outside
 // [0, 1], repeat_min_gain negative or not finite, max_stage_repeats < 0, a thin-part weight negative or not
 // finite, untangle_rounds < 0, init_fill outside (0, 1), or the
