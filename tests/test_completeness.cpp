@@ -5,6 +5,7 @@
 #include <cmath>
 #include <array>
 #include <fstream>
+#include <iostream>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -132,7 +133,9 @@ TEST(DeformToTemplate, CompletenessTermBringsTheMeshCloserToTheCad) {
     EXPECT_TRUE(shape::mesh_info(r.V, r.F).closed);
     completeness[with] = shape::point_mesh_distances(cad_samples, r.V, r.F).mean();
   }
-  EXPECT_LT(completeness[1], 0.7 * completeness[0]) << completeness[0] << " → " << completeness[1];
+  std::cout << "CAD → mesh mean distance without / with the term: " << completeness[0] << " / "
+            << completeness[1] << "\n";
+  EXPECT_LT(completeness[1], 0.7 * completeness[0]);
 }
 
 TEST(ClosestPointTriangle, MatchesCgalOnRandomAndThinTriangles) {
