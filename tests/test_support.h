@@ -11,6 +11,16 @@
 
 namespace shape::test {
 
+// An axis-aligned box as a 12-triangle soup (8 shared corners), half extents h.
+inline void box(const Eigen::Vector3d& h, Eigen::MatrixXd& V, Eigen::MatrixXi& F) {
+  V.resize(8, 3);
+  for (int i = 0; i < 8; ++i)
+    V.row(i) << (i & 1 ? h.x() : -h.x()), (i & 2 ? h.y() : -h.y()), (i & 4 ? h.z() : -h.z());
+  F.resize(12, 3);
+  F << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3,
+      7, 5;
+}
+
 inline std::filesystem::path shared_dir() {
   if (const char* env = std::getenv("SHAPEKIT_SHARED_DIR")) return env;
   return SHAPEKIT_SHARED_DIR;
