@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 
 #include "libshape/core/error.h"
+#include "libshape/mesh/closest_point_triangle.h"
 
 namespace shape {
 namespace {
@@ -22,27 +23,10 @@ struct Triangle {
   Vec a, b, c;
 };
 
-// Real-Time Collision Detection (Ericson, 2005), §5.1.5: the nearest point of triangle t to p, by the
-// Voronoi region of p (a vertex, an edge, or the face). Each denominator is a squared edge length or the
-// squared double area, positive for the faces indexed.
+// The nearest point of triangle t to p (mesh/closest_point_triangle.h's barycentric coordinates).
 Vec closest_on_triangle(const Vec& p, const Triangle& t) {
-  const Vec ab = t.b - t.a, ac = t.c - t.a, ap = p - t.a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return t.a;
-  const Vec bp = p - t.b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return t.b;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return t.a + (d1 / (d1 - d3)) * ab;
-  const Vec cp = p - t.c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return t.c;
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return t.a + (d2 / (d2 - d6)) * ac;
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) return t.b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (t.c - t.b);
-  const double denom = 1.0 / (va + vb + vc);
-  return t.a + ab * (vb * denom) + ac * (vc * denom);
+  const Vec w = closest_point_triangle(p, t.a, t.b, t.c);
+  return t.a + w[1] * (t.b - t.a) + w[2] * (t.c - t.a);
 }
 
 // A node of the bounding-volume hierarchy, in depth-first order: an inner node's first child follows it,

@@ -2,10 +2,11 @@
 // Nearest points on a fixed triangle mesh or soup, for the evaluation's surface distances
 // (eval/point_mesh_distance.h), the conversion's 3D surface term (deform/surface_attraction.h) and the
 // sagittal plane's mirror distances (mesh/sagittal_plane.h). A bounding-volume hierarchy (median splits,
-// four triangles a leaf) searched nearer child first, with exact point-to-triangle nearest points in double;
-// tests/test_eval.cpp checks it against a brute-force search with CGAL's point-triangle distance. CGAL's
-// AABB tree did the same before, about twice as slowly (docs/conversion.md). Built once; queries are
-// read-only and may run concurrently.
+// four triangles a leaf) searched nearer child first, with exact point-to-triangle nearest points in double
+// (mesh/closest_point_triangle.h); tests/test_eval.cpp checks it against a search over every triangle with
+// a plane-projection reference. It replaced CGAL's AABB tree, which visits children in a fixed order
+// (docs/conversion.md, bench_mesh, has the speed-up). Built once; queries are read-only and may run
+// concurrently.
 #include <memory>
 #include <vector>
 
