@@ -35,9 +35,9 @@ Queries make_queries() {
 }
 
 void count_queries(benchmark::State& state, const Queries& q) {
-  state.counters["per_query"] = benchmark::Counter(static_cast<double>(q.Q.rows()),
-                                                   benchmark::Counter::kIsIterationInvariantRate |
-                                                       benchmark::Counter::kInvert);
+  state.counters["per_query"] =
+      benchmark::Counter(static_cast<double>(q.Q.rows()),
+                         benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
 void closest_point_tree_hinted(benchmark::State& state) {

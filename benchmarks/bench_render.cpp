@@ -86,9 +86,9 @@ Eigen::MatrixXd normalized_cad(Eigen::MatrixXi& F) {
 
 void count_faces(benchmark::State& state, const Eigen::MatrixXi& F) {
   state.counters["faces"] = static_cast<double>(F.rows());
-  state.counters["per_face"] = benchmark::Counter(static_cast<double>(F.rows()),
-                                                  benchmark::Counter::kIsIterationInvariantRate |
-                                                      benchmark::Counter::kInvert);
+  state.counters["per_face"] =
+      benchmark::Counter(static_cast<double>(F.rows()),
+                         benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
 void hard_silhouette(benchmark::State& state) {

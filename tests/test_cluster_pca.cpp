@@ -94,8 +94,7 @@ TEST(ClusterPca, SmallClusterKeepsItsOwnDirectionsAndFillsFromTheSet) {
   ASSERT_EQ(own.size(), 3);
   EXPECT_LT(projector_distance(m.components.topRows(3), own.components), 1e-12);
   // The fill: the leading directions of the set's covariance once the cluster's span is projected out.
-  const Eigen::MatrixXd P =
-      Eigen::MatrixXd::Identity(30, 30) - own.components.transpose() * own.components;
+  const Eigen::MatrixXd P = Eigen::MatrixXd::Identity(30, 30) - own.components.transpose() * own.components;
   const Eigen::MatrixXd Yg = (X.rowwise() - X.colwise().mean()) * P;
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Yg.transpose() * Yg);
   const Eigen::MatrixXd fill = eig.eigenvectors().rightCols(7).transpose();
@@ -178,7 +177,8 @@ double fold_reference_mm(const Eigen::MatrixXd& X, const Eigen::VectorXi& labels
     rest.push_back(j);
     if (labels[j] == labels[held]) mates.push_back(j);
   }
-  const shape::PcaModel m = shape::fit_cluster_pca(shape::select_rows(X, mates), shape::select_rows(X, rest), o);
+  const shape::PcaModel m =
+      shape::fit_cluster_pca(shape::select_rows(X, mates), shape::select_rows(X, rest), o);
   return shape::mean_vertex_error_mm(x, m.reconstruct(m.project(x)));
 }
 
@@ -229,7 +229,8 @@ TEST(ReclusteredLoo, HeldOutCarTakesNoPartInClusteringOrBasis) {
     std::vector<int> mates;
     for (std::size_t a = 0; a < rest.size(); ++a)
       if (km.labels[static_cast<Eigen::Index>(a)] == c) mates.push_back(rest[a]);
-    const shape::PcaModel m = shape::fit_cluster_pca(shape::select_rows(data, mates), shape::select_rows(data, rest), o);
+    const shape::PcaModel m =
+        shape::fit_cluster_pca(shape::select_rows(data, mates), shape::select_rows(data, rest), o);
     return shape::mean_vertex_error_mm(data.row(held), m.reconstruct(m.project(data.row(held))));
   };
   const shape::ReclusteredLoo r = shape::leave_one_out_reclustered(X, co, o);
@@ -258,9 +259,11 @@ TEST(ClusterPca, OptionsRecord) {
   EXPECT_EQ(back.explained_variance, 0.5);
   EXPECT_EQ(back.shrinkage, 12.5);
   // A manifest written before the option existed fitted each cluster on its own.
-  const auto old = nlohmann::json{{"max_components", 10}, {"explained_variance", 0.95}}.get<shape::PcaOptions>();
+  const auto old =
+      nlohmann::json{{"max_components", 10}, {"explained_variance", 0.95}}.get<shape::PcaOptions>();
   EXPECT_EQ(old.shrinkage, 0.0);
-  EXPECT_THROW((nlohmann::json{{"explained_variance", 0.95}}.get<shape::PcaOptions>()), nlohmann::json::exception);
+  EXPECT_THROW((nlohmann::json{{"explained_variance", 0.95}}.get<shape::PcaOptions>()),
+               nlohmann::json::exception);
 }
 
 }  // namespace

@@ -2,8 +2,8 @@
 // (mesh/closest_point_triangle.h): the kernel against CGAL, the term's gradient against finite differences,
 // its correspondences against a brute-force nearest point, the mirror halves against the full term, and a
 // conversion that it brings closer to a CAD surface the one-sided term leaves uncovered.
-#include <cmath>
 #include <array>
+#include <cmath>
 #include <fstream>
 #include <iostream>
 #include <random>
@@ -67,7 +67,8 @@ TEST(DeformObjective, CompletenessTermEntersValueAndGradient) {
   Eigen::MatrixXd g, scratch;
   const shape::DeformLoss L = obj.evaluate(T, views, g);
   EXPECT_GT(L.completeness, 0.05);
-  EXPECT_NEAR(L.total, L.iou + w.laplacian * L.laplacian + w.flatten * L.flatten + w.completeness * L.completeness,
+  EXPECT_NEAR(L.total,
+              L.iou + w.laplacian * L.laplacian + w.flatten * L.flatten + w.completeness * L.completeness,
               1e-15);
   const Eigen::MatrixXd fd = shape::test::central_differences(
       T, [&](const Eigen::MatrixXd& X) { return obj.evaluate(X, views, scratch).total; });
@@ -92,20 +93,22 @@ TEST(DeformObjective, CompletenessTermEntersValueAndGradient) {
 // the mesh (completeness) until the CAD's own samples pull the mesh in.
 TEST(DeformToTemplate, CompletenessTermBringsTheMeshCloserToTheCad) {
   Eigen::MatrixXd V(16, 3);
-  V << -2, -1, -1, 2, -1, -1, 2, -1, 1, -2, -1, 1,          // bottom corners
-      -2, 1, -1, 2, 1, -1, 2, 1, 1, -2, 1, 1,               // top corners
-      -2, 1, -0.25, 2, 1, -0.25, 2, 1, 0.25, -2, 1, 0.25,   // the slot's rim
+  V << -2, -1, -1, 2, -1, -1, 2, -1, 1, -2, -1, 1,                 // bottom corners
+      -2, 1, -1, 2, 1, -1, 2, 1, 1, -2, 1, 1,                      // top corners
+      -2, 1, -0.25, 2, 1, -0.25, 2, 1, 0.25, -2, 1, 0.25,          // the slot's rim
       -2, 0.4, -0.25, 2, 0.4, -0.25, 2, 0.4, 0.25, -2, 0.4, 0.25;  // its floor
   std::vector<Eigen::Vector3i> tris;
   const auto quad = [&](int a, int b, int c, int d) { tris.push_back({a, b, c}), tris.push_back({a, c, d}); };
-  quad(0, 1, 2, 3), quad(0, 1, 5, 4), quad(2, 3, 7, 6);  // bottom, the two long sides
-  quad(4, 5, 9, 8), quad(11, 10, 6, 7);                   // top, either side of the slot
+  quad(0, 1, 2, 3), quad(0, 1, 5, 4), quad(2, 3, 7, 6);            // bottom, the two long sides
+  quad(4, 5, 9, 8), quad(11, 10, 6, 7);                            // top, either side of the slot
   quad(8, 9, 13, 12), quad(10, 11, 15, 14), quad(12, 13, 14, 15);  // slot walls and floor
   // the two ends, each a pentagon-with-notch as triangles
   for (const auto& e : {std::array<int, 6>{0, 3, 7, 11, 15, 12}, std::array<int, 6>{1, 2, 6, 10, 14, 13}}) {
-    tris.push_back({e[0], e[1], e[5]}), tris.push_back({e[1], e[4], e[5]}), tris.push_back({e[1], e[2], e[4]});
+    tris.push_back({e[0], e[1], e[5]}), tris.push_back({e[1], e[4], e[5]}),
+        tris.push_back({e[1], e[2], e[4]});
     tris.push_back({e[2], e[3], e[4]});
-    tris.push_back({e[0], e[5], e[0] == 0 ? 8 : 9}), tris.push_back({e[0], e[0] == 0 ? 8 : 9, e[0] == 0 ? 4 : 5});
+    tris.push_back({e[0], e[5], e[0] == 0 ? 8 : 9}),
+        tris.push_back({e[0], e[0] == 0 ? 8 : 9, e[0] == 0 ? 4 : 5});
   }
   Eigen::MatrixXi F(static_cast<int>(tris.size()), 3);
   for (size_t i = 0; i < tris.size(); ++i) F.row(static_cast<int>(i)) = tris[i].transpose();
@@ -151,8 +154,9 @@ TEST(ClosestPointTriangle, MatchesCgalOnRandomAndThinTriangles) {
   EXPECT_EQ(thin, 1000);
   // Degenerate: collinear and coincident corners (no face for CGAL), the nearest point of the segment.
   const Eigen::Vector3d a(0, 0, 0), b(2, 0, 0), c(1, 0, 0), p(1.5, 1, 0);
-  EXPECT_LT((point_at(shape::closest_point_triangle(p, a, b, c), a, b, c) - Eigen::Vector3d(1.5, 0, 0)).norm(),
-            1e-12);
+  EXPECT_LT(
+      (point_at(shape::closest_point_triangle(p, a, b, c), a, b, c) - Eigen::Vector3d(1.5, 0, 0)).norm(),
+      1e-12);
   EXPECT_LT((point_at(shape::closest_point_triangle(p, a, a, a), a, a, a) - a).norm(), 1e-12);
 }
 
@@ -185,7 +189,7 @@ TEST(SurfaceCompleteness, GradientMatchesFiniteDifferences) {
 TEST(SurfaceCompleteness, CorrespondencesAreTheNearestPointsOnAnEvenMesh) {
   Eigen::MatrixXd X;
   Eigen::MatrixXi F;
-  shape::load_template("", X, F);  // the conversion's template
+  shape::load_template("", X, F);                      // the conversion's template
   X.col(0) *= 0.45, X.col(1) *= 0.3, X.col(2) *= 1.0;  // stretched to a car's proportions
   Eigen::MatrixXd P = shell_points(2000, 13);
   P.col(0) *= 0.45, P.col(1) *= 0.3;
@@ -200,7 +204,8 @@ TEST(SurfaceCompleteness, CorrespondencesAreTheNearestPointsOnAnEvenMesh) {
                                        X.row(F(f, 1)).transpose(), X.row(F(f, 2)).transpose());
     const double d = (q - P.row(j).transpose()).norm();
     double nearest_vertex = INFINITY;
-    for (int i = 0; i < X.rows(); ++i) nearest_vertex = std::min(nearest_vertex, (X.row(i) - P.row(j)).norm());
+    for (int i = 0; i < X.rows(); ++i)
+      nearest_vertex = std::min(nearest_vertex, (X.row(i) - P.row(j)).norm());
     EXPECT_GE(d, exact(j) - 1e-12);
     EXPECT_LE(d, nearest_vertex + 1e-12);
     if (d <= exact(j) + 1e-9) ++equal;
@@ -314,7 +319,8 @@ TEST(DeformCli, CompletenessFlagsAreRecorded) {
   shape::write_obj(dir / "box.obj", B, BF);
   const auto run = shape::test::run_cli(
       "deform --cad '" + (dir / "box.obj").string() +
-      "' --schedule 16:1e-3:4 --views 8 --threads 1 --surface-views 8 --surface-res 64 --completeness-weight 0.5 "
+      "' --schedule 16:1e-3:4 --views 8 --threads 1 --surface-views 8 --surface-res 64 --completeness-weight "
+      "0.5 "
       "--completeness-samples 300 --completeness-stages 3 --completeness-query-interval 2 --out '" +
       (dir / "out").string() + "'");
   ASSERT_EQ(run.status, 0) << run.output;

@@ -7,8 +7,8 @@
 #include <random>
 #include <vector>
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
 #include "libshape/core/error.h"
@@ -208,7 +208,8 @@ TEST(ClosestPointTree, NearestPointsHintsAndErrors) {
 namespace {
 
 // The nearest point of segment [a, b] to p.
-Eigen::Vector3d nearest_on_segment(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+Eigen::Vector3d nearest_on_segment(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                   const Eigen::Vector3d& b) {
   const double t = std::clamp((p - a).dot(b - a) / (b - a).squaredNorm(), 0.0, 1.0);
   return a + t * (b - a);
 }
@@ -219,7 +220,8 @@ Eigen::Vector3d nearest_on_triangle_reference(const Eigen::Vector3d& p, const Ei
                                               const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
   const Eigen::Vector3d n = (b - a).cross(c - a);
   const Eigen::Vector3d x = p - (p - a).dot(n) / n.squaredNorm() * n;
-  if ((b - a).cross(x - a).dot(n) >= 0 && (c - b).cross(x - b).dot(n) >= 0 && (a - c).cross(x - c).dot(n) >= 0)
+  if ((b - a).cross(x - a).dot(n) >= 0 && (c - b).cross(x - b).dot(n) >= 0 &&
+      (a - c).cross(x - c).dot(n) >= 0)
     return x;
   Eigen::Vector3d best = nearest_on_segment(p, a, b);
   for (const Eigen::Vector3d& q : {nearest_on_segment(p, b, c), nearest_on_segment(p, c, a)})
@@ -242,7 +244,7 @@ TEST(ClosestPointTree, MatchesABruteForceSearch) {
     const Eigen::RowVector3d c(u(rng), u(rng), u(rng));
     for (int k = 0; k < 3; ++k) V.row(3 * f + k) = c + Eigen::RowVector3d(small(rng), small(rng), small(rng));
     if (f % 7 == 0) V.row(3 * f + 2) = V.row(3 * f) + 1e-4 * (V.row(3 * f + 1) - V.row(3 * f));  // a sliver
-    if (f % 50 == 0) V.row(3 * f) *= 30;                                                          // long, far
+    if (f % 50 == 0) V.row(3 * f) *= 30;                                                         // long, far
     F.row(f) << 3 * f, 3 * f + 1, 3 * f + 2;
   }
   const shape::ClosestPointTree tree(V, F);
@@ -254,8 +256,8 @@ TEST(ClosestPointTree, MatchesABruteForceSearch) {
     Eigen::Vector3d ref;
     double ref_d2 = std::numeric_limits<double>::infinity();
     for (int f = 0; f < n; ++f) {
-      const Eigen::Vector3d p = nearest_on_triangle_reference(q, V.row(3 * f).transpose(),
-                                                              V.row(3 * f + 1).transpose(), V.row(3 * f + 2).transpose());
+      const Eigen::Vector3d p = nearest_on_triangle_reference(
+          q, V.row(3 * f).transpose(), V.row(3 * f + 1).transpose(), V.row(3 * f + 2).transpose());
       if ((p - q).squaredNorm() < ref_d2) ref_d2 = (p - q).squaredNorm(), ref = p;
     }
     const double tol = 1e-12 * (1 + q.norm());

@@ -208,7 +208,8 @@ TEST(SoftRasterize, FmaTargetsAgreeBitForBit) {
     EXPECT_EQ(sil[0].log_transmittance, sil[1].log_transmittance);
     EXPECT_EQ(sil[0].pairs.count, sil[1].pairs.count);
     EXPECT_EQ(dA[0], dA[1]);
-    EXPECT_TRUE((g[0].array() == g[1].array()).all()) << "largest difference " << (g[0] - g[1]).cwiseAbs().maxCoeff();
+    EXPECT_TRUE((g[0].array() == g[1].array()).all())
+        << "largest difference " << (g[0] - g[1]).cwiseAbs().maxCoeff();
   }
 }
 
@@ -370,10 +371,10 @@ TEST(RasterizeFaces, RowSpansMatchTheWholeBoxReference) {
 // behind or at the near plane, a face whose weights overflow (a sub-normal area), a vertex at NaN.
 TEST(RasterizeFaces, CoverageMatchesTheFaceBufferOnDegenerateFaces) {
   Eigen::MatrixXd P(12, 3);
-  P << 2, 2, 1, 30, 3, 1, 10, 28, 1,            // an ordinary face
-      5, 5, -1, 20, 5, 2, 5, 20, 2,              // a vertex behind the eye
-      0, 0, 1, 1e-160, 0, 1, 0, 1e-160, 1,         // area 1e-320: 1/area overflows, the weights are NaN
-      std::nan(""), 4, 1, 12, 4, 1, 4, 12, 1;    // a NaN vertex
+  P << 2, 2, 1, 30, 3, 1, 10, 28, 1,           // an ordinary face
+      5, 5, -1, 20, 5, 2, 5, 20, 2,            // a vertex behind the eye
+      0, 0, 1, 1e-160, 0, 1, 0, 1e-160, 1,     // area 1e-320: 1/area overflows, the weights are NaN
+      std::nan(""), 4, 1, 12, 4, 1, 4, 12, 1;  // a NaN vertex
   Eigen::MatrixXi F(5, 3);
   F << 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 2, 1, 0;
   for (const double near : {1e-6, 1.5}) {

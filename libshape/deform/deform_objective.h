@@ -34,7 +34,7 @@ struct DeformObjectiveWeights {
 
 struct DeformLoss {
   double iou = 0, laplacian = 0, flatten = 0, surface = 0, orientation = 0, completeness = 0;  // unweighted
-  double total = 0;                                                          // the weighted sum E
+  double total = 0;  // the weighted sum E
 };
 
 class DeformObjective {

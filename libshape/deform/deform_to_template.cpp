@@ -198,10 +198,9 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
   if (o.surface_weight > 0 || o.init == DeformInit::ShrinkWrap || completeness) {
     // Face visibility for the 3D term; the visible candidate samples for the completeness term (without
     // it, the few candidates drawn are not used; their number does not change the faces seen).
-    OuterSurface outer =
-        outer_surface(cadN, cadF,
-                      sphere_cameras(o.surface_views, o.camera_distance, o.viewing_angle_deg, 0.5),
-                      o.surface_resolution, completeness ? o.completeness_samples : 64, o.seed, 0.0);
+    OuterSurface outer = outer_surface(
+        cadN, cadF, sphere_cameras(o.surface_views, o.camera_distance, o.viewing_angle_deg, 0.5),
+        o.surface_resolution, completeness ? o.completeness_samples : 64, o.seed, 0.0);
     surface_faces = std::move(outer.face_seen);
     if (completeness) completeness_samples = std::move(outer.samples.points);
     if (o.surface_weight > 0)

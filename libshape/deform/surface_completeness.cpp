@@ -15,7 +15,8 @@ SurfaceCompleteness::SurfaceCompleteness(const Eigen::MatrixXd& samples, const E
     : samples_(samples), F_(F), n_(n), epsilon_(epsilon) {
   if (samples.rows() == 0 || samples.cols() != 3 || !samples.allFinite())
     throw Error("surface completeness: the samples must be a non-empty, finite s×3 matrix");
-  if (F.rows() == 0 || F.cols() != 3) throw Error("surface completeness: the faces must be a non-empty m×3 matrix");
+  if (F.rows() == 0 || F.cols() != 3)
+    throw Error("surface completeness: the faces must be a non-empty m×3 matrix");
   if (n < 1) throw Error("surface completeness: the mesh has no vertex");
   if (F.minCoeff() < 0 || F.maxCoeff() >= n)
     throw Error("surface completeness: a face index is outside [0, " + std::to_string(n) + ")");
@@ -24,7 +25,8 @@ SurfaceCompleteness::SurfaceCompleteness(const Eigen::MatrixXd& samples, const E
   for (Eigen::Index f = 0; f < F.rows(); ++f)
     for (int k = 0; k < 3; ++k) ++ring_start_[F(f, k) + 1];
   for (int i = 0; i < n; ++i) {
-    if (ring_start_[i + 1] == 0) throw Error("surface completeness: vertex " + std::to_string(i) + " is on no face");
+    if (ring_start_[i + 1] == 0)
+      throw Error("surface completeness: vertex " + std::to_string(i) + " is on no face");
     ring_start_[i + 1] += ring_start_[i];
   }
   ring_.resize(ring_start_[n]);

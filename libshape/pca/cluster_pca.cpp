@@ -30,8 +30,8 @@ PcaModel fit_cluster_pca(const Eigen::MatrixXd& Xk, const Eigen::MatrixXd& Xall,
   Eigen::MatrixXd Z(mk + n, Xk.cols());
   Z.topRows(mk) = (Xk.rowwise() - m.mean) / std::sqrt(denom);
   if (n > 1)
-    Z.bottomRows(n) = (Xall.rowwise() - Xall.colwise().mean()) *
-                      std::sqrt(tau / (static_cast<double>(n - 1) * denom));
+    Z.bottomRows(n) =
+        (Xall.rowwise() - Xall.colwise().mean()) * std::sqrt(tau / (static_cast<double>(n - 1) * denom));
   else
     Z.bottomRows(n).setZero();  // one sample has no covariance
   Eigen::BDCSVD<Eigen::MatrixXd> svd(Z, Eigen::ComputeThinV);

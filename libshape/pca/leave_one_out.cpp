@@ -34,8 +34,7 @@ double projection_error_mm(const PcaModel& m, const Eigen::RowVectorXd& x) {
 // fold. Same subspace and component rule as fit_pca on the fold, so the same error up to rounding.
 class DowndateFolds {
  public:
-  DowndateFolds(const Eigen::MatrixXd& X, const std::vector<int>& rows)
-      : Y_(select_rows(X, rows)) {
+  DowndateFolds(const Eigen::MatrixXd& X, const std::vector<int>& rows) : Y_(select_rows(X, rows)) {
     Y_.rowwise() -= Y_.colwise().mean();
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Y_ * Y_.transpose());
     lambda_ = eig.eigenvalues().reverse().cwiseMax(0.0);
@@ -53,10 +52,10 @@ class DowndateFolds {
     // Poles whose coordinate is negligible stay eigenvalues (eigenvector e_k, orthogonal to c); a pole
     // (numerically) equal to the previous one gives its weight to it, leaving an eigenvalue there whose
     // eigenvector is orthogonal to c.
-    std::vector<Eigen::Index> poles;   // secular poles, decreasing
-    std::vector<double> weight;        // rho c_k^2 summed over merged poles
-    std::vector<double> still;         // unchanged eigenvalues, decreasing
-    std::vector<Eigen::Index> still_k; // their index k, or -1 where orthogonal to c without being e_k
+    std::vector<Eigen::Index> poles;    // secular poles, decreasing
+    std::vector<double> weight;         // rho c_k^2 summed over merged poles
+    std::vector<double> still;          // unchanged eigenvalues, decreasing
+    std::vector<Eigen::Index> still_k;  // their index k, or -1 where orthogonal to c without being e_k
     const double tiny = 4 * eps * std::max(lambda_[0], std::numeric_limits<double>::min());
     for (Eigen::Index k = 0; k < n; ++k) {
       if (rho * std::abs(c[k]) * cnorm <= tiny) {
@@ -84,7 +83,7 @@ class DowndateFolds {
         return 1.0 - s;
       };
       const double mid = 0.5 * (lo + hi);
-      double a, b;  // the root is at origin + t, t in (a, b)
+      double a, b;            // the root is at origin + t, t in (a, b)
       if (f(mid, 0.0) > 0) {  // f decreases from +inf at lo to −inf at hi
         *origin = hi;
         a = mid - hi;
@@ -288,8 +287,10 @@ LooComparison leave_one_out_comparison(const Eigen::MatrixXd& X, const Eigen::Ve
       }
       const PcaModel m = fit_cluster_pca(select_rows(span.coordinates, cluster_rest),
                                          select_rows(span.coordinates, rest), options);
-      const Eigen::RowVectorXd r = m.reconstruct(m.project(span.coordinates.row(i))) - span.coordinates.row(i);
-      out.divide_conquer[i] = mean_vertex_error_mm(r * span.basis.transpose(), Eigen::RowVectorXd::Zero(X.cols()));
+      const Eigen::RowVectorXd r =
+          m.reconstruct(m.project(span.coordinates.row(i))) - span.coordinates.row(i);
+      out.divide_conquer[i] =
+          mean_vertex_error_mm(r * span.basis.transpose(), Eigen::RowVectorXd::Zero(X.cols()));
       out.divide_components[i] = m.size();
     }
   }

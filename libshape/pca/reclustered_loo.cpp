@@ -15,8 +15,8 @@ ReclusteredLoo leave_one_out_reclustered(const Eigen::MatrixXd& X, const Cluster
                                          const PcaOptions& pca) {
   const int n = static_cast<int>(X.rows());
   if (n < cluster.k + 1)
-    throw Error("leave-one-out (reclustered): " + std::to_string(n) + " meshes for k = " +
-                std::to_string(cluster.k) + " (needs k + 1)");
+    throw Error("leave-one-out (reclustered): " + std::to_string(n) +
+                " meshes for k = " + std::to_string(cluster.k) + " (needs k + 1)");
   const Eigen::MatrixXd Y = normalize_shapes(X, cluster.normalization);
   ReclusteredLoo out;
   out.divide_conquer.resize(n);

@@ -112,21 +112,22 @@ void rasterize_faces(const Eigen::MatrixXd& P, const Eigen::MatrixXi& F, int wid
   buf.height = height;
   buf.face.assign(static_cast<size_t>(width) * height, -1);
   buf.depth.assign(static_cast<size_t>(width) * height, kInf);
-  for_each_face_row(P, F, width, height, near, [&](int f, const FaceSetup& s, int y, int x_first, int x_last) {
-    const double py = y + 0.5;
-    float* depth = buf.depth.data() + static_cast<size_t>(y) * width;
-    int* face = buf.face.data() + static_cast<size_t>(y) * width;
-    for (int x = x_first; x <= x_last; ++x) {
-      float d;
-      const bool nearer = pixel_depth(s, x + 0.5, py, d) & (d < depth[x]);
-      depth[x] = nearer ? d : depth[x];
-      face[x] = nearer ? f : face[x];
-    }
-  });
+  for_each_face_row(P, F, width, height, near,
+                    [&](int f, const FaceSetup& s, int y, int x_first, int x_last) {
+                      const double py = y + 0.5;
+                      float* depth = buf.depth.data() + static_cast<size_t>(y) * width;
+                      int* face = buf.face.data() + static_cast<size_t>(y) * width;
+                      for (int x = x_first; x <= x_last; ++x) {
+                        float d;
+                        const bool nearer = pixel_depth(s, x + 0.5, py, d) & (d < depth[x]);
+                        depth[x] = nearer ? d : depth[x];
+                        face[x] = nearer ? f : face[x];
+                      }
+                    });
 }
 
-void rasterize_coverage(const Eigen::MatrixXd& P, const Eigen::MatrixXi& F, int width, int height, double near,
-                        std::vector<double>& mask) {
+void rasterize_coverage(const Eigen::MatrixXd& P, const Eigen::MatrixXi& F, int width, int height,
+                        double near, std::vector<double>& mask) {
   check_size(width, height);
   mask.assign(static_cast<size_t>(width) * height, 0.0);
   // rasterize_faces covers a pixel once some face is in there at a depth below the buffer's, which starts

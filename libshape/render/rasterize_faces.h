@@ -33,7 +33,7 @@ void rasterize_faces(const Eigen::MatrixXd& P, const Eigen::MatrixXi& F, int wid
 // The coverage of that rasterization alone, without its depth and face buffers: mask (width·height,
 // row-major, overwritten) is 1 where rasterize_faces(P, F, width, height, near) covers the pixel and 0
 // elsewhere, exactly. The silhouettes conversion fits come from here. Throws as rasterize_faces.
-void rasterize_coverage(const Eigen::MatrixXd& P, const Eigen::MatrixXi& F, int width, int height, double near,
-                        std::vector<double>& mask);
+void rasterize_coverage(const Eigen::MatrixXd& P, const Eigen::MatrixXi& F, int width, int height,
+                        double near, std::vector<double>& mask);
 
 }  // namespace shape

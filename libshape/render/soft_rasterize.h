@@ -54,7 +54,7 @@ struct SoftPairs {
 };
 
 struct SoftSilhouette {
-  Eigen::Index vertices = 0;                   // rows of the V it was rendered from
+  Eigen::Index vertices = 0;  // rows of the V it was rendered from
   int width = 0, height = 0;
   std::vector<double> alpha;                   // A_i, row-major, row 0 at the top (as rasterize_faces)
   std::vector<double> log_transmittance;       // log(1 − A_i)
