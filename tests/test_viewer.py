@@ -262,10 +262,11 @@ class Viewer(unittest.TestCase):
         self.assertEqual(b.errors, [])
 
     def test_a_one_member_cluster_is_stated(self):
-        # The build again with more clusters than pairs of cars: the conversions are reused.
+        # The build again with more clusters than pairs of cars: the conversions are reused. Without
+        # shrinkage a one-member cluster has no component of its own (with it, it borrows the set's).
         bundle = os.path.join(self.tmp, "singleton")
         shutil.copytree(self.bundle, bundle)
-        status, out, err = run(*build_args(self.input, 4), "--out", bundle)
+        status, out, err = run(*build_args(self.input, 4), "--shrinkage", "0", "--out", bundle)
         self.assertEqual(status, 0, out + err)
         report = os.path.join(self.tmp, "singleton-report")
         status, out, err = run("inspect", bundle, "--out", report)
