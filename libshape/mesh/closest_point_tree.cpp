@@ -72,13 +72,14 @@ struct ClosestPointTree::Impl {
     int axis;
     (chi - clo).maxCoeff(&axis);
     const int mid = first + (last - first) / 2;
-    // Ties broken by index, so the tree (and which of two equidistant points a query returns) does not
-    // depend on the standard library's nth_element.
+    // Ties broken by index, so which triangles go to each child does not depend on the standard
+    // library's nth_element.
     std::nth_element(order.begin() + first, order.begin() + mid, order.begin() + last, [&](int x, int y) {
       return centre[x][axis] < centre[y][axis] || (centre[x][axis] == centre[y][axis] && x < y);
     });
     build(order, centre, input, first, mid);
-    nodes[index].second = build(order, centre, input, mid, last);
+    const int second = build(order, centre, input, mid, last);  // grows `nodes`: index it after
+    nodes[index].second = second;
     return index;
   }
 
