@@ -17,6 +17,7 @@ struct Options {
   std::string direction = "keypoint";
   bool no_visibility = false;
   bool trust_all = false;
+  bool no_surface_points = false;
 };
 
 void print_error(const char* label, const shape::LandmarkError& e) {
@@ -71,6 +72,20 @@ shapekit::Command cmd(
                      "reject cars whose relative reprojection error is above F × the set's median")
           ->default_val(4.0)
           ->check(shapekit::finite_range(0, 1e6, true));
+      app.add_flag("--no-surface-points", o->no_surface_points,
+                   "keep the landmarks at their vertices (no surface_points.json, landmarks/surface_points.h)");
+      app.add_option("--surface-rings", o->job.surface.rings,
+                     "surface points: search faces within this many edges of the voted vertex")
+          ->default_val(2)
+          ->check(shapekit::int_range(0, 100));
+      app.add_option("--surface-subdivisions", o->job.surface.subdivisions,
+                     "surface points: barycentric grid step 1/S on each face")
+          ->default_val(12)
+          ->check(shapekit::int_range(1, 1000));
+      app.add_option("--surface-truncation", o->job.surface.truncation_px,
+                     "surface points: per-car cost cap in pixels (truncated L1)")
+          ->default_val(20.0)
+          ->check(shapekit::finite_range(0, 1e6, true));
       app.add_option("--reference", o->job.reference,
                      "landmark table to measure on the same cars (GSNet's npy)");
       app.add_option("--reference-meshes", o->job.reference_meshes,
@@ -82,6 +97,7 @@ shapekit::Command cmd(
                                                          : shape::VoteDirection::KeypointToVertex;
         o->job.vote.visibility = !o->no_visibility;
         o->job.robust.enabled = !o->trust_all;
+        o->job.surface.enabled = !o->no_surface_points;
         shape::check_writable_folder(o->job.out);
         const shape::LandmarkJobResult r = shape::run_landmark_job(o->job);
         const size_t shown = std::min<size_t>(r.issues.messages.size(), 10);
@@ -99,6 +115,8 @@ shapekit::Command cmd(
         print_error("in sample", r.in_sample);
         if (r.held_out) print_error("held out", *r.held_out);
         if (r.reference) print_error(r.held_out ? "reference, held out" : "reference", *r.reference);
+        if (r.surface_in_sample) print_error("surface, in sample", *r.surface_in_sample);
+        if (r.surface_held_out) print_error("surface, held out", *r.surface_held_out);
         std::printf("keypoints sharing a landmark vertex: %zu group(s)\n", r.shared_vertices.size());
         std::printf(
             "correspondence: %lld (keypoint, model) pairs, own vertex vs landmark mean %.1f mm, median "
@@ -107,6 +125,7 @@ shapekit::Command cmd(
             100.0 * r.correspondence.agreement);
         std::printf("wrote %s\nwrote %s\n", r.kpts_mapping_file.string().c_str(),
                     r.landmarks_json_file.string().c_str());
+        if (!r.surface_points_file.empty()) std::printf("wrote %s\n", r.surface_points_file.string().c_str());
         return 0;
       };
     });

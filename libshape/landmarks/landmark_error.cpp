@@ -19,6 +19,14 @@ LandmarkError landmark_reprojection_error(const std::vector<int>& landmarks, con
     if (landmarks[k] < -1 || landmarks[k] >= meshes.vertex_count)
       throw Error("landmark of keypoint " + std::to_string(k) + " is vertex " + std::to_string(landmarks[k]) +
                   ", out of range of the " + std::to_string(meshes.vertex_count) + "-vertex meshes");
+  return landmark_reprojection_error(vertex_landmark_map(landmarks, meshes.vertex_count), meshes, cars, K);
+}
+
+LandmarkError landmark_reprojection_error(const LandmarkMap& L, const CarMeshes& meshes,
+                                          const std::vector<CarAnnotation>& cars, const Intrinsics& K) {
+  if (L.rows() != kNumCarKeypoints || L.cols() != meshes.vertex_count)
+    throw Error("landmark map is " + std::to_string(L.rows()) + "×" + std::to_string(L.cols()) + ", expected " +
+                std::to_string(kNumCarKeypoints) + "×" + std::to_string(meshes.vertex_count));
   LandmarkError out;
   out.keypoint_mean_px.assign(kNumCarKeypoints, 0.0);
   out.keypoint_count.assign(kNumCarKeypoints, 0);
@@ -32,10 +40,10 @@ LandmarkError landmark_reprojection_error(const std::vector<int>& landmarks, con
     bool measured = false;
     for (int k = 0; k < kNumCarKeypoints; ++k) {
       if (!car.labelled(k)) continue;
-      if (landmarks[k] < 0)
+      if (L.outerIndexPtr()[k] == L.outerIndexPtr()[k + 1])
         throw Error("keypoint " + std::to_string(k) + " has no landmark but annotation " +
                     std::to_string(car.id) + " labels it");
-      const Eigen::MatrixXd p = project_posed(mesh->V.row(landmarks[k]), car.pose, K);
+      const Eigen::MatrixXd p = project_posed(L.row(k) * mesh->V, car.pose, K);
       if (!(p(0, 2) > 0))
         throw Error("annotation " + std::to_string(car.id) + ": landmark of keypoint " + std::to_string(k) +
                     " lies behind the camera");

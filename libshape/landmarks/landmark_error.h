@@ -5,6 +5,7 @@
 
 #include "libshape/io/annotations.h"
 #include "libshape/landmarks/car_meshes.h"
+#include "libshape/landmarks/landmark_map.h"
 
 namespace shape {
 
@@ -22,6 +23,12 @@ struct LandmarkError {
 // `landmarks` has the wrong size, an id is out of range of the meshes, a labelled keypoint has no landmark,
 // or a car's model has no mesh or its landmark lies behind the camera.
 LandmarkError landmark_reprojection_error(const std::vector<int>& landmarks, const CarMeshes& meshes,
+                                          const std::vector<CarAnnotation>& cars, const Intrinsics& K);
+
+// The same for landmarks given as a map L (kNumCarKeypoints × n, landmark_map.h: vertices or surface
+// points): keypoint k's landmark on a car is L.row(k)·V. Throws shape::Error when L is not
+// kNumCarKeypoints × the meshes' vertex count, a labelled keypoint's row is empty, or as above.
+LandmarkError landmark_reprojection_error(const LandmarkMap& L, const CarMeshes& meshes,
                                           const std::vector<CarAnnotation>& cars, const Intrinsics& K);
 
 }  // namespace shape

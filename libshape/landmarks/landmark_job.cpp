@@ -13,6 +13,7 @@
 #include "libshape/landmarks/car_meshes.h"
 #include "libshape/landmarks/image_split.h"
 #include "libshape/landmarks/kpts_mapping.h"
+#include "libshape/pipeline/validate_bundle.h"
 
 namespace shape {
 
@@ -82,6 +83,26 @@ LandmarkJobResult run_landmark_job(const LandmarkJob& job) {
     r.reference = landmark_reprojection_error(kpts_mapping_landmarks(ref_table),
                                               ref_meshes ? *ref_meshes : meshes, eval_cars, K);
 
+  if (job.surface.enabled) {
+    r.surface = fit_surface_points(meshes, voting, K, r.landmarks, job.surface);
+    const LandmarkMap L = surface_landmark_map(r.surface->points, meshes.vertex_count);
+    r.surface_in_sample = landmark_reprojection_error(L, meshes, voting, K);
+    if (job.split != "all") r.surface_held_out = landmark_reprojection_error(L, meshes, measured, K);
+    const Eigen::MatrixXi& F = meshes.by_model.begin()->second.F;
+    const SurfacePointsRecord points{
+        "per keypoint k, its landmark on a mesh V of the template's topology is Σ_c weights[c] · "
+        "V[vertices[c]] (face `face`, barycentric weights; the same on every mesh), fitted on the annotated "
+        "cars the landmark table was voted on (libshape/landmarks/surface_points.h); face −1: no landmark",
+        meshes.vertex_count,
+        static_cast<int>(F.rows()),
+        faces_sha256(F),
+        job.surface,
+        r.landmarks,
+        r.surface->points};
+    r.surface_points_file = job.out / "kpts_mapping" / "surface_points.json";
+    write_text_atomically(r.surface_points_file, nlohmann::json(points).dump(2) + "\n");
+  }
+
   std::map<int, std::vector<int>> by_vertex;
   for (int k = 0; k < kNumCarKeypoints; ++k)
     if (r.landmarks[k] >= 0) by_vertex[r.landmarks[k]].push_back(k);
@@ -91,6 +112,7 @@ LandmarkJobResult run_landmark_job(const LandmarkJob& job) {
   LandmarksRecord& rec = r.record;
   rec.settings = {job.vote,
                   job.robust,
+                  job.surface,
                   job.split,
                   "image part = SplitMix64(image_id) & 1; a = 0, b = 1",
                   job.meshes.string(),
@@ -110,7 +132,7 @@ LandmarkJobResult run_landmark_job(const LandmarkJob& job) {
       r.correspondence.agreement};
   rec.cars = {r.cars_read, r.cars_voting, r.cars_measured, r.issues.counts};
   rec.vertices = {r.vote.vertices_projected, r.vote.vertices_visible};
-  rec.error = {r.in_sample, r.held_out, r.reference};
+  rec.error = {r.in_sample, r.held_out, r.reference, r.surface_in_sample, r.surface_held_out};
   rec.shared_vertices = r.shared_vertices;
   for (int k = 0; k < kNumCarKeypoints; ++k) {
     const KeypointVote& kv = r.vote.keypoints[k];
@@ -131,6 +153,11 @@ LandmarkJobResult run_landmark_job(const LandmarkJob& job) {
     e.correspondence_mean_mm = r.correspondence.mean_mm[k];
     e.correspondence_median_mm = r.correspondence.median_mm[k];
     e.correspondence_models = r.correspondence.models[k];
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    e.surface_cost_px = r.surface ? r.surface->cost_px[k] : nan;
+    e.vertex_cost_px = r.surface ? r.surface->vertex_cost_px[k] : nan;
+    e.surface_held_out_mean_reprojection_px = r.surface_held_out ? r.surface_held_out->keypoint_mean_px[k] : nan;
+    if (r.surface && r.surface->points[k].face >= 0) e.surface_point = r.surface->points[k];
     rec.keypoints.push_back(std::move(e));
   }
   for (size_t i = 0; i < r.issues.messages.size() && i < 50; ++i)

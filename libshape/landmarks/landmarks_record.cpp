@@ -35,7 +35,11 @@ void to_json(nlohmann::json& j, const LandmarkKeypoint& k) {
        {"shares_vertex_with", k.shares_vertex_with},
        {"correspondence_mean_mm", number_or_null(k.correspondence_mean_mm)},
        {"correspondence_median_mm", number_or_null(k.correspondence_median_mm)},
-       {"correspondence_models", k.correspondence_models}};
+       {"correspondence_models", k.correspondence_models},
+       {"surface_point", k.surface_point},
+       {"surface_cost_px", number_or_null(k.surface_cost_px)},
+       {"vertex_cost_px", number_or_null(k.vertex_cost_px)},
+       {"surface_held_out_mean_reprojection_px", number_or_null(k.surface_held_out_mean_reprojection_px)}};
 }
 
 void from_json(const nlohmann::json& j, LandmarkKeypoint& k) {
@@ -52,6 +56,10 @@ void from_json(const nlohmann::json& j, LandmarkKeypoint& k) {
   k.correspondence_mean_mm = number_or_nan(j.at("correspondence_mean_mm"));
   k.correspondence_median_mm = number_or_nan(j.at("correspondence_median_mm"));
   j.at("correspondence_models").get_to(k.correspondence_models);
+  j.at("surface_point").get_to(k.surface_point);
+  k.surface_cost_px = number_or_nan(j.at("surface_cost_px"));
+  k.vertex_cost_px = number_or_nan(j.at("vertex_cost_px"));
+  k.surface_held_out_mean_reprojection_px = number_or_nan(j.at("surface_held_out_mean_reprojection_px"));
 }
 
 void to_json(nlohmann::json& j, const LandmarkCorrespondence& c) {

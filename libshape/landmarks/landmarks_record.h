@@ -15,6 +15,7 @@
 #include "libshape/core/json_util.h"
 #include "libshape/landmarks/landmark_error.h"
 #include "libshape/landmarks/robust_vote.h"
+#include "libshape/landmarks/surface_points.h"
 #include "libshape/landmarks/vote_landmarks.h"
 
 namespace shape {
@@ -33,12 +34,13 @@ void from_json(const nlohmann::json& j, LandmarkError& e);
 struct LandmarkSettings {
   VoteOptions vote;
   RobustVoteOptions robust;
+  SurfacePointOptions surface;
   std::string split = "all";                   // "all", "a" or "b" (landmark_job.h)
   std::string split_rule;                      // how an image is assigned to part a or b, in words
   std::string meshes, annotations, reference;  // paths as given; reference empty when none
   double scale = 1.0;                          // of the meshes
 };
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(LandmarkSettings, vote, robust, split, split_rule, meshes, annotations,
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(LandmarkSettings, vote, robust, surface, split, split_rule, meshes, annotations,
                                    reference, scale)
 
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(RejectedCar, annotation_id, reason, value)
@@ -81,8 +83,11 @@ struct LandmarkErrors {
   LandmarkError in_sample;                 // our landmarks on the voting cars
   std::optional<LandmarkError> held_out;   // on the other part (split a or b)
   std::optional<LandmarkError> reference;  // the reference table on the cars ours is measured on
+  // Our surface points (surface_points.h) in place of the vertices, on the same cars; null when not fitted.
+  std::optional<LandmarkError> surface_in_sample, surface_held_out;
 };
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(LandmarkErrors, in_sample, held_out, reference)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(LandmarkErrors, in_sample, held_out, reference, surface_in_sample,
+                                   surface_held_out)
 
 struct LandmarkRunnerUp {
   int vertex = -1;
@@ -102,6 +107,10 @@ struct LandmarkKeypoint {
   double correspondence_mean_mm = 0;         // LandmarkCorrespondence per keypoint; NaN where no model
   double correspondence_median_mm = 0;       // qualified
   int correspondence_models = 0;
+  std::optional<SurfacePoint> surface_point;  // the refined landmark; null when not fitted
+  double surface_cost_px = 0;  // its fit cost on the voting cars (surface_points.h); NaN where none
+  double vertex_cost_px = 0;   // the vertex's, the same measure
+  double surface_held_out_mean_reprojection_px = 0;  // NaN without a held-out part or a surface point
 };
 void to_json(nlohmann::json& j, const LandmarkKeypoint& k);
 void from_json(const nlohmann::json& j, LandmarkKeypoint& k);
@@ -119,5 +128,19 @@ struct LandmarksRecord {
 };
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(LandmarksRecord, settings, rejected, correspondence, cars, vertices, error,
                                    shared_vertices, keypoints, warnings)
+
+// kpts_mapping/surface_points.json: each keypoint's landmark as a point on the template surface, read by the
+// runtime (ShapeBasis, LandmarkKind::SurfacePoint). The landmark table (kpts_mapping.npy) is unchanged:
+// `landmark_vertices` repeats its [:, 0, 0] so that a bundle whose table and points disagree is refused.
+struct SurfacePointsRecord {
+  std::string meaning;                   // in words
+  int vertex_count = 0, face_count = 0;  // of the template the points are on
+  std::string faces_sha256;              // of that template's faces (as the manifest's template hash)
+  SurfacePointOptions options;
+  std::vector<int> landmark_vertices;    // kNumCarKeypoints: the voted vertex each point was refined from
+  std::vector<SurfacePoint> points;      // kNumCarKeypoints
+};
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(SurfacePointsRecord, meaning, vertex_count, face_count, faces_sha256, options,
+                                   landmark_vertices, points)
 
 }  // namespace shape
