@@ -155,13 +155,26 @@ PYBIND11_MODULE(_core, m) {
   });
 
   py::class_<shape::ShapeBasis>(m, "ShapeBasis")
-      .def(py::init([](const std::string& dir, double scale) {
+      .def(py::init([](const std::string& dir, double scale, const std::string& landmarks) {
              shape::ShapeBasisOptions o;
              o.scale = scale;
+             if (landmarks == "surface_point")
+               o.landmarks = shape::LandmarkKind::SurfacePoint;
+             else if (landmarks != "vertex")
+               throw shape::Error("landmarks must be 'vertex' or 'surface_point', got '" + landmarks + "'");
              return shape::ShapeBasis::load(dir, o);
            }),
-           py::arg("bundle"), py::arg("scale") = 1.0,
-           "Loads a shape bundle folder (GSNet's release: scale=1/0.35 for metres).")
+           py::arg("bundle"), py::arg("scale") = 1.0, py::arg("landmarks") = "vertex",
+           "Loads a shape bundle folder (GSNet's release: scale=1/0.35 for metres); landmarks='surface_point' "
+           "takes each landmark as its surface point (kpts_mapping/surface_points.json) instead of its vertex.")
+      .def_property_readonly("landmark_kind",
+                             [](const shape::ShapeBasis& b) {
+                               return b.landmark_kind() == shape::LandmarkKind::SurfacePoint ? "surface_point"
+                                                                                             : "vertex";
+                             })
+      .def_property_readonly(
+          "landmark_map", [](const shape::ShapeBasis& b) { return Eigen::MatrixXd(b.landmark_map()); },
+          "(66, n) dense float64 L, landmarks = L @ V (a vertex row is one 1, a surface point's three weights)")
       .def_property_readonly("num_clusters", &shape::ShapeBasis::num_clusters)
       .def_property_readonly("num_vertices", &shape::ShapeBasis::num_vertices)
       .def_property_readonly("num_components", &shape::ShapeBasis::num_components)
@@ -198,7 +211,7 @@ PYBIND11_MODULE(_core, m) {
                              [](const shape::ShapeBasis& b) { return b.wheel_regions().radius; })
       .def("blend", &blend, py::arg("probs"), py::arg("coeffs"),
            "V = scale · Σ_k p_k (mean_k + c_k B_k): (n, 3), or (N, n, 3) for (N, K) and (N, C) inputs.")
-      .def("landmarks", &landmarks, py::arg("vertices"), "The 66 landmark vertices: (66, 3) or (N, 66, 3).")
+      .def("landmarks", &landmarks, py::arg("vertices"), "The 66 landmarks L @ V: (66, 3) or (N, 66, 3).")
       .def(
           "blend_landmarks",
           [](const shape::ShapeBasis& b, const Array& p, const Array& c) {

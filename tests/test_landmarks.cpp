@@ -1,5 +1,6 @@
 // Landmark voting: ApolloCar3D's projection convention, the z-buffer visibility test, voting with a known
-// answer in both directions, tie-breaking, the kpts_mapping.npy table, and bad input through the CLI.
+// answer in both directions, tie-breaking, the kpts_mapping.npy table, bad input through the CLI, and the
+// landmarks' surface points (the fit against a brute-force search, the sparse landmark map).
 #include <cmath>
 #include <fstream>
 
@@ -16,6 +17,8 @@
 #include "libshape/landmarks/image_split.h"
 #include "libshape/landmarks/kpts_mapping.h"
 #include "libshape/landmarks/landmark_error.h"
+#include "libshape/landmarks/landmark_map.h"
+#include "libshape/landmarks/surface_points.h"
 #include "libshape/landmarks/visible_vertices.h"
 #include "libshape/landmarks/vote_landmarks.h"
 #include "libshape/render/pose_projection.h"
@@ -402,4 +405,177 @@ TEST(LandmarksCli, SkipsBadCarsAndRefusesUnusableInput) {
   r = run({annotation(0, 0, 6, 1), annotation(2, 1, 6, 1)});
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("shared vertex numbering"), std::string::npos) << r.output;
+}
+
+namespace {
+
+// Five views of the sphere, keypoint 0 labelled at the projection of Σ w · V[F.row(f)] plus `noise` pixels
+// (a fixed pattern per car).
+std::vector<CarAnnotation> cars_seeing_point(const CarMeshes& m, int f, const Eigen::Vector3d& w,
+                                             double noise) {
+  const CarMesh& mesh = m.by_model.at(0);
+  const Eigen::RowVector3d x =
+      w(0) * mesh.V.row(mesh.F(f, 0)) + w(1) * mesh.V.row(mesh.F(f, 1)) + w(2) * mesh.V.row(mesh.F(f, 2));
+  std::vector<CarAnnotation> cars;
+  for (int c = 0; c < 5; ++c) {
+    CarAnnotation car = car_at(c, 0.2 * (c - 2), 0.1 * c);
+    const Eigen::MatrixXd p = project_posed(x, car.pose, camera());
+    car.keypoints.row(0) << p(0, 0) + noise * std::cos(2.1 * c), p(0, 1) + noise * std::sin(1.3 * c + 0.4), 2;
+    cars.push_back(car);
+  }
+  return cars;
+}
+
+// A face that faces the camera of car_at(0, 0, 0) squarely.
+int front_face(const CarMeshes& m) {
+  const CarMesh& mesh = m.by_model.at(0);
+  int best = 0;
+  for (int f = 0; f < mesh.F.rows(); ++f)
+    if (mesh.V.row(mesh.F(f, 0)).z() < mesh.V.row(mesh.F(best, 0)).z()) best = f;
+  return best;
+}
+
+std::vector<int> only_keypoint_0(int v) {
+  std::vector<int> l(kNumCarKeypoints, -1);
+  l[0] = v;
+  return l;
+}
+
+}  // namespace
+
+TEST(SurfacePoints, RecoversAGridPointAndIgnoresAnOutlier) {
+  const CarMeshes m = sphere_meshes();
+  const int f = front_face(m);
+  const Eigen::Vector3d w(3.0 / 12, 5.0 / 12, 4.0 / 12);  // a point of the default grid, inside the face
+  std::vector<CarAnnotation> cars = cars_seeing_point(m, f, w, 0);
+  const int v = m.by_model.at(0).F(f, 2);
+  SurfacePointFit fit = fit_surface_points(m, cars, camera(), only_keypoint_0(v));
+  ASSERT_EQ(fit.points.size(), 66u);
+  EXPECT_EQ(fit.points[0].face, f);
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_EQ(fit.points[0].vertices[c], m.by_model.at(0).F(f, c));
+    EXPECT_NEAR(fit.points[0].weights[c], w(c), 1e-15);
+  }
+  EXPECT_NEAR(fit.cost_px[0], 0, 1e-9);
+  EXPECT_GT(fit.vertex_cost_px[0], 1);
+  EXPECT_EQ(fit.cars[0], 5);
+  EXPECT_EQ(fit.points[5].face, -1);  // no landmark, no point
+  EXPECT_TRUE(std::isnan(fit.cost_px[5]));
+  // The refined landmark reprojects exactly; the vertex does not.
+  const LandmarkError e = landmark_reprojection_error(surface_landmark_map(fit.points, m.vertex_count), m, cars,
+                                                      camera());
+  EXPECT_NEAR(e.median_px, 0, 1e-9);
+  EXPECT_GT(landmark_reprojection_error(only_keypoint_0(v), m, cars, camera()).median_px, 1);
+
+  // A sixth car labels the keypoint 500 px off: it costs the cap and moves nothing.
+  cars.push_back(cars[0]);
+  cars.back().id = 99;
+  cars.back().keypoints(0, 0) += 500;
+  fit = fit_surface_points(m, cars, camera(), only_keypoint_0(v));
+  EXPECT_EQ(fit.points[0].face, f);
+  EXPECT_NEAR(fit.points[0].weights[1], w(1), 1e-15);
+  EXPECT_NEAR(fit.cost_px[0], 20.0 / 6, 1e-9);
+}
+
+// The fit against the obvious search: every grid point of every face (rings large enough to reach all of
+// them), each car projected on its own with project_posed, first minimum in (face, i, j) order.
+TEST(SurfacePoints, MatchesBruteForceSearchForAnyThreadCount) {
+  const CarMeshes m = sphere_meshes();
+  const CarMesh& mesh = m.by_model.at(0);
+  const int f = front_face(m);
+  const std::vector<CarAnnotation> cars = cars_seeing_point(m, f, Eigen::Vector3d(0.21, 0.33, 0.46), 4);
+  SurfacePointOptions o;
+  o.rings = 100;
+  o.subdivisions = 5;
+  o.truncation_px = 6;
+  const int v = mesh.F(f, 0);
+  omp_set_num_threads(1);
+  const SurfacePointFit one = fit_surface_points(m, cars, camera(), only_keypoint_0(v), o);
+  omp_set_num_threads(2);
+  const SurfacePointFit two = fit_surface_points(m, cars, camera(), only_keypoint_0(v), o);
+
+  double best = 1e300;
+  int best_face = -1;
+  Eigen::Vector3d best_w;
+  for (int g = 0; g < mesh.F.rows(); ++g)
+    for (int i = 0; i <= 5; ++i)
+      for (int j = 0; j <= 5 - i; ++j) {
+        const Eigen::Vector3d w(i / 5.0, j / 5.0, (5 - i - j) / 5.0);
+        double cost = 0;
+        for (const CarAnnotation& car : cars) {
+          const Eigen::RowVector3d x =
+              w(0) * mesh.V.row(mesh.F(g, 0)) + w(1) * mesh.V.row(mesh.F(g, 1)) + w(2) * mesh.V.row(mesh.F(g, 2));
+          const Eigen::MatrixXd p = project_posed(x, car.pose, camera());
+          cost += std::min(std::hypot(p(0, 0) - car.keypoints(0, 0), p(0, 1) - car.keypoints(0, 1)), 6.0);
+        }
+        if (cost < best - 1e-9) best = cost, best_face = g, best_w = w;
+      }
+  for (const SurfacePointFit* fit : {&one, &two}) {
+    EXPECT_EQ(fit->points[0].face, best_face);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(fit->points[0].weights[c], best_w(c), 1e-15);
+    EXPECT_NEAR(fit->cost_px[0], best / cars.size(), 1e-9);
+    EXPECT_LE(fit->cost_px[0], fit->vertex_cost_px[0]);
+  }
+  EXPECT_GT(best, 0);  // the noise keeps the search honest: no candidate is exact
+}
+
+TEST(SurfacePoints, RefusesBadInput) {
+  const CarMeshes m = sphere_meshes();
+  const std::vector<CarAnnotation> cars = cars_seeing_point(m, 0, Eigen::Vector3d(1, 0, 0), 0);
+  SurfacePointOptions o;
+  EXPECT_THROW(fit_surface_points(m, cars, camera(), std::vector<int>(3, 0)), Error);
+  EXPECT_THROW(fit_surface_points(m, cars, camera(), only_keypoint_0(m.vertex_count)), Error);
+  o.subdivisions = 0;
+  EXPECT_THROW(fit_surface_points(m, cars, camera(), only_keypoint_0(0), o), Error);
+  o = {};
+  o.truncation_px = 0;
+  EXPECT_THROW(fit_surface_points(m, cars, camera(), only_keypoint_0(0), o), Error);
+  CarMeshes other = m;
+  other.by_model[1] = m.by_model.at(0);
+  other.by_model[1].F.row(0) = other.by_model[1].F.row(1);
+  EXPECT_THROW(fit_surface_points(other, cars, camera(), only_keypoint_0(0)), Error);
+}
+
+TEST(LandmarkMap, RowsAreTheLandmarksWeights) {
+  const CarMeshes m = sphere_meshes();
+  const CarMesh& mesh = m.by_model.at(0);
+  std::vector<int> ids(kNumCarKeypoints, -1);
+  ids[0] = 7, ids[3] = 40;
+  const LandmarkMap Lv = vertex_landmark_map(ids, m.vertex_count);
+  const Eigen::MatrixXd LV = Lv * mesh.V;
+  EXPECT_EQ(LV.row(0), mesh.V.row(7));
+  EXPECT_EQ(LV.row(3), mesh.V.row(40));
+  EXPECT_EQ(Lv.row(1).nonZeros(), 0);
+  std::vector<SurfacePoint> points(kNumCarKeypoints);
+  points[2] = {5, {mesh.F(5, 0), mesh.F(5, 1), mesh.F(5, 2)}, {0.25, 0.5, 0.25}};
+  points[4] = vertex_surface_point(mesh.F, 40);
+  const Eigen::MatrixXd LS = surface_landmark_map(points, m.vertex_count) * mesh.V;
+  EXPECT_TRUE(LS.row(2).isApprox(0.25 * mesh.V.row(mesh.F(5, 0)) + 0.5 * mesh.V.row(mesh.F(5, 1)) +
+                                 0.25 * mesh.V.row(mesh.F(5, 2))));
+  EXPECT_EQ(LS.row(4), mesh.V.row(40));
+  // The vertex form of the error is the map form of the same landmarks, bit for bit.
+  const std::vector<CarAnnotation> cars = cars_seeing_point(m, front_face(m), Eigen::Vector3d(1, 0, 0), 2);
+  const int v = mesh.F(front_face(m), 0);
+  const LandmarkError a = landmark_reprojection_error(only_keypoint_0(v), m, cars, camera());
+  const LandmarkError b = landmark_reprojection_error(vertex_landmark_map(only_keypoint_0(v), m.vertex_count),
+                                                      m, cars, camera());
+  EXPECT_EQ(a.median_px, b.median_px);
+  EXPECT_EQ(a.mean_px, b.mean_px);
+  // Keypoint 0 is labelled: an empty row for it, or a map of the wrong width, is refused.
+  EXPECT_THROW(landmark_reprojection_error(vertex_landmark_map(std::vector<int>(kNumCarKeypoints, -1),
+                                                               m.vertex_count),
+                                           m, cars, camera()),
+               Error);
+  EXPECT_THROW(landmark_reprojection_error(vertex_landmark_map(ids, m.vertex_count + 1), m, cars, camera()),
+               Error);
+  points[2].weights = {0.5, 0.5, 0.5};
+  EXPECT_THROW(surface_landmark_map(points, m.vertex_count), Error);
+  points[2].weights = {1.5, -0.5, 0};
+  EXPECT_THROW(surface_landmark_map(points, m.vertex_count), Error);
+  points[2] = {};
+  points[2].face = 0, points[2].vertices = {0, 1, m.vertex_count}, points[2].weights = {1, 0, 0};
+  EXPECT_THROW(surface_landmark_map(points, m.vertex_count), Error);
+  ids[0] = m.vertex_count;
+  EXPECT_THROW(vertex_landmark_map(ids, m.vertex_count), Error);
+  EXPECT_THROW(vertex_landmark_map(std::vector<int>(3, 0), m.vertex_count), Error);
 }

@@ -143,4 +143,40 @@ for bad, what in [(lambda: b.blend(np.ones(3), np.zeros(28)), "wrong probability
     except shapekit.Error as e:
         check(isinstance(e, ValueError), f"refuses {what}: {e}")
 
+# Surface-point landmarks: GSNet's release with a surface_points.json whose point j lies on a face of its
+# landmark vertex, with uneven weights; landmarks = L @ V and the landmark blend agree with numpy.
+import json
+import shutil
+with tempfile.TemporaryDirectory() as sp_dir:
+    for sub in ("merge_mean_car_shape", "pca_components", "kpts_mapping"):
+        shutil.copytree(os.path.join(GSNET, sub), os.path.join(sp_dir, sub))
+    faces = np.array([[int(t.split("/")[0]) - 1 for t in line.split()[1:4]] for line in
+                      open(os.path.join(GSNET, "merge_mean_car_shape", "merge_mean_car_model_0.obj")) if line.startswith("f ")])
+    points = []
+    for j, v in enumerate(kpts):
+        f = int(np.flatnonzero((faces == v).any(axis=1))[0])
+        w = np.array([0.2 + 0.003 * j, 0.5, 0.3 - 0.003 * j])
+        points.append({"face": f, "vertices": faces[f].tolist(), "weights": w.tolist()})
+    with open(os.path.join(sp_dir, "kpts_mapping", "surface_points.json"), "w") as out:
+        json.dump({"meaning": "test", "vertex_count": 1352, "face_count": len(faces), "faces_sha256": "0" * 64,
+                   "options": {"enabled": True, "rings": 2, "subdivisions": 12, "truncation_px": 20.0},
+                   "landmark_vertices": kpts.tolist(), "points": points}, out)
+    bs = shapekit.ShapeBasis(sp_dir, scale=SCALE, landmarks="surface_point")
+    check(bs.landmark_kind == "surface_point" and b.landmark_kind == "vertex", "landmark kind selectable")
+    Lnp = np.zeros((66, 1352))
+    for j, q in enumerate(points):
+        np.add.at(Lnp[j], q["vertices"], q["weights"])
+    check(np.abs(bs.landmark_map - Lnp).max() < 1e-15, "surface-point landmark map = the file's weights")
+    check(np.abs(b.landmark_map[np.arange(66), kpts] - 1).max() == 0 and (b.landmark_map != 0).sum() == 66,
+          "vertex landmark map = one 1 per row at kpts_mapping[:, 0, 0]")
+    V = numpy_blend(P[0], C[0])
+    check(np.abs(bs.landmarks(V) - Lnp @ V).max() < 1e-12 and
+          np.abs(bs.blend_landmarks(P[0], C[0]) - Lnp @ V).max() < 1e-9,
+          "surface-point landmarks and their blend = L @ V in numpy")
+    try:
+        shapekit.ShapeBasis(sp_dir, landmarks="corner")
+        check(False, "refuses an unknown landmark kind")
+    except shapekit.Error as e:
+        check(isinstance(e, ValueError), f"refuses an unknown landmark kind: {e}")
+
 sys.exit(1 if failures else 0)

@@ -13,6 +13,7 @@
 #include "libshape/io/npy.h"
 #include "libshape/io/read_mesh.h"
 #include "libshape/io/write_mesh.h"
+#include "libshape/landmarks/landmarks_record.h"
 #include "libshape/runtime/reprojection.h"
 #include "libshape/runtime/scene_terms.h"
 #include "libshape/runtime/shape_basis.h"
@@ -96,6 +97,23 @@ struct SyntheticBundle {
   }
   void write_landmarks(const std::vector<double>& v, std::vector<std::size_t> shape) const {
     write_npy(landmark_file(), make_npy_int64(std::move(shape), v));
+  }
+  // kpts_mapping/surface_points.json: landmark j on face (5j) mod (n − 2) with uneven weights.
+  SurfacePointsRecord surface_points() const {
+    SurfacePointsRecord r;
+    r.meaning = "test";
+    r.vertex_count = n;
+    r.face_count = static_cast<int>(F.rows());
+    for (int j = 0; j < 66; ++j) {
+      const int f = (5 * j) % static_cast<int>(F.rows());
+      r.landmark_vertices.push_back(static_cast<int>(landmarks[6 * j]));
+      const double a = 0.1 + 0.005 * j, b = 0.5 - 0.003 * j;
+      r.points.push_back({f, {F(f, 0), F(f, 1), F(f, 2)}, {a, b, 1 - a - b}});
+    }
+    return r;
+  }
+  void write_surface_points(const SurfacePointsRecord& r) const {
+    write_text_atomically(dir / "kpts_mapping" / "surface_points.json", nlohmann::json(r).dump());
   }
 };
 
@@ -478,9 +496,9 @@ TEST(Runtime, ProjectionJacobianMatchesFiniteDifferences) {
   EXPECT_THROW(project_with_jacobian(P, behind, K), Error);
 }
 
-TEST(Runtime, ReprojectionGradientMatchesFiniteDifferences) {
-  SyntheticBundle s;
-  const ShapeBasis b = ShapeBasis::load(s.dir.path(), {0.3});
+namespace {
+
+void expect_reprojection_gradient_matches_finite_differences(const ShapeBasis& b) {
   std::mt19937 rng(4);
   const Eigen::VectorXd p = softmax_probs(2, rng), c = random_vector(5, rng, 1.0);
   const CarPose pose = CarPose::from_array({0.1, 0.9, -0.3, 0.5, 1.0, 8.0});
@@ -523,6 +541,81 @@ TEST(Runtime, ReprojectionGradientMatchesFiniteDifferences) {
     *ahi[a] += h;
     EXPECT_NEAR(g.d_rotation(a), (loss(p, c, hi) - loss(p, c, lo)) / (2 * h), 1e-5 * g.d_rotation.norm());
   }
+}
+
+}  // namespace
+
+TEST(Runtime, ReprojectionGradientMatchesFiniteDifferences) {
+  SyntheticBundle s;
+  expect_reprojection_gradient_matches_finite_differences(ShapeBasis::load(s.dir.path(), {0.3}));
+  s.write_surface_points(s.surface_points());
+  expect_reprojection_gradient_matches_finite_differences(
+      ShapeBasis::load(s.dir.path(), {0.3, LandmarkKind::SurfacePoint}));
+}
+
+// Surface-point landmarks: L·V against the points computed from the file by hand, the landmark blend and its
+// Jacobian against the dense mesh's, the backward pass as the transpose, and the bundles refused.
+TEST(Runtime, SurfacePointLandmarksAreAFixedLinearMap) {
+  SyntheticBundle s;
+  const SurfacePointsRecord rec = s.surface_points();
+  s.write_surface_points(rec);
+  const ShapeBasis vb = ShapeBasis::load(s.dir.path(), {0.3});
+  EXPECT_EQ(vb.landmark_kind(), LandmarkKind::Vertex);
+  EXPECT_TRUE(vb.surface_points().empty());
+  const ShapeBasis b = ShapeBasis::load(s.dir.path(), {0.3, LandmarkKind::SurfacePoint});
+  EXPECT_EQ(b.landmark_kind(), LandmarkKind::SurfacePoint);
+  ASSERT_EQ(b.surface_points().size(), 66u);
+  EXPECT_EQ(b.landmark_ids(), vb.landmark_ids());  // the table is unchanged
+  std::mt19937 rng(11);
+  const Eigen::VectorXd p = softmax_probs(2, rng), c = random_vector(5, rng, 1.0);
+  const Eigen::MatrixXd V = b.blend(p, c), L = b.landmarks(V);
+  for (int j = 0; j < 66; ++j) {
+    const SurfacePoint& q = rec.points[j];
+    const Eigen::RowVector3d want =
+        q.weights[0] * V.row(q.vertices[0]) + q.weights[1] * V.row(q.vertices[1]) + q.weights[2] * V.row(q.vertices[2]);
+    EXPECT_LT((L.row(j) - want).norm(), 1e-12) << j;
+    EXPECT_LT((vb.landmarks(V).row(j) - V.row(vb.landmark_ids()(j))).norm(), 1e-15) << j;
+  }
+  EXPECT_LT(relative_error(b.blend_landmarks(p, c), L), 1e-12);
+  // The landmark Jacobian is the blend Jacobian mapped by L ⊗ I₃.
+  const BlendJacobian J = b.blend_jacobian(p, c), LJ = b.landmark_jacobian(p, c);
+  Eigen::MatrixXd P = Eigen::MatrixXd::Zero(198, 3 * SyntheticBundle::n);
+  for (int j = 0; j < 66; ++j)
+    for (LandmarkMap::InnerIterator it(b.landmark_map(), j); it; ++it)
+      for (int a = 0; a < 3; ++a) P(3 * j + a, 3 * it.col() + a) = it.value();
+  EXPECT_LT(relative_error(LJ.d_coeffs, P * J.d_coeffs), 1e-12);
+  EXPECT_LT(relative_error(LJ.d_probs, P * J.d_probs), 1e-12);
+  // landmarks_backward_batch is the transpose of landmarks_batch: <g, L v> = <Lᵀ g, v>.
+  RowMatrixXd g(1, 198), dv(1, 3 * SyntheticBundle::n), lv(1, 198);
+  for (int i = 0; i < 198; ++i) g(0, i) = std::sin(1.7 * i);
+  RowMatrixXd v(1, 3 * SyntheticBundle::n);
+  for (int i = 0; i < SyntheticBundle::n; ++i)
+    for (int a = 0; a < 3; ++a) v(0, 3 * i + a) = V(i, a);
+  b.landmarks_batch(v, lv);
+  b.landmarks_backward_batch(g, dv);
+  EXPECT_NEAR((g.array() * lv.array()).sum(), (dv.array() * v.array()).sum(), 1e-9 * std::abs((g.array() * lv.array()).sum()));
+
+  SurfacePointsRecord bad = rec;
+  bad.landmark_vertices[3] += 1;
+  s.write_surface_points(bad);
+  expect_refused(s.dir.path(), {"surface_points.json", "keypoint 3 was refined from vertex"},
+                 {0.3, LandmarkKind::SurfacePoint});
+  bad = rec;
+  bad.points[4].vertices[1] = bad.points[4].vertices[0];
+  s.write_surface_points(bad);
+  expect_refused(s.dir.path(), {"surface_points.json", "keypoint 4's point is not on a face"},
+                 {0.3, LandmarkKind::SurfacePoint});
+  bad = rec;
+  bad.points[5].weights = {0.5, 0.5, 0.5};
+  s.write_surface_points(bad);
+  expect_refused(s.dir.path(), {"surface_points.json", "weights sum"}, {0.3, LandmarkKind::SurfacePoint});
+  bad = rec;
+  bad.vertex_count = 7;
+  s.write_surface_points(bad);
+  expect_refused(s.dir.path(), {"surface_points.json", "made for 7 vertices"}, {0.3, LandmarkKind::SurfacePoint});
+  fs::remove(s.dir / "kpts_mapping" / "surface_points.json");
+  expect_refused(s.dir.path(), {"surface_points.json", "missing"}, {0.3, LandmarkKind::SurfacePoint});
+  EXPECT_NO_THROW(ShapeBasis::load(s.dir.path(), {0.3}));
 }
 
 TEST(Runtime, PlaneDistanceAndItsGradient) {

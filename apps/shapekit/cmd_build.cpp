@@ -20,6 +20,7 @@ struct Options {
               mirror_plane = "search";
   int views = 0;
   bool quiet = false, log_json = false, no_symmetry = false;
+  bool no_surface_points = false;
 };
 
 // "i/n" → (i, n).
@@ -82,6 +83,8 @@ shapekit::Command cmd(
                      "PCA: prior cars of the whole set's covariance in each cluster's (0: none)")
           ->capture_default_str()
           ->check(shapekit::finite_range(0.0, 1e9));
+      app.add_flag("--no-surface-points", o->no_surface_points,
+                   "keep the voted landmarks at their vertices (no kpts_mapping/surface_points.json)");
       app.add_option("--split", b.landmark_split, "landmark vote split: all, a or b")
           ->capture_default_str()
           ->check(CLI::IsMember({"all", "a", "b"}));
@@ -116,6 +119,7 @@ shapekit::Command cmd(
       return [o] {
         shape::BuildOptions b = o->build;
         b.deform = shape::deform_preset(o->schedule, !o->no_symmetry);
+        b.surface.enabled = !o->no_surface_points;
         if (o->views > 0) b.deform.views = o->views;
         b.deform.mirror_plane = nlohmann::json(o->mirror_plane).get<shape::MirrorPlane>();
         if (!o->init_mesh.empty()) {

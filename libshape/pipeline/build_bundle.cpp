@@ -502,7 +502,7 @@ void landmarks_step(Build& b, const MeshSet& set) {
   const auto t0 = Clock::now();
   b.log.begin_step("landmarks", 0);
   const BuildOptions& opt = b.opt;
-  b.manifest.params.landmarks = LandmarkParams{opt.vote, opt.robust, opt.landmark_split};
+  b.manifest.params.landmarks = LandmarkParams{opt.vote, opt.robust, opt.surface, opt.landmark_split};
   const fs::path reference = opt.gsnet.empty() ? fs::path() : opt.gsnet / "kpts_mapping" / "kpts_mapping.npy";
   const std::string key = step_key({{"step", "landmarks"},
                                     {"version", b.version},
@@ -524,6 +524,7 @@ void landmarks_step(Build& b, const MeshSet& set) {
         job.out = opt.out;
         job.vote = opt.vote;
         job.robust = opt.robust;
+        job.surface = opt.surface;
         job.split = opt.landmark_split;
         if (!reference.empty()) {
           job.reference = reference;
@@ -533,12 +534,14 @@ void landmarks_step(Build& b, const MeshSet& set) {
         const LandmarkJobResult r = run_landmark_job(job);
         const fs::path out_abs = fs::absolute(opt.out);
         auto rel = [&](const fs::path& p) { return fs::absolute(p).lexically_relative(out_abs).string(); };
-        return std::make_pair(std::vector<std::string>{rel(r.kpts_mapping_file), rel(r.landmarks_json_file)},
-                              r.record);
+        std::vector<std::string> files{rel(r.kpts_mapping_file), rel(r.landmarks_json_file)};
+        if (!r.surface_points_file.empty()) files.push_back(rel(r.surface_points_file));
+        return std::make_pair(files, r.record);
       },
       how);
   b.bundle_files.push_back("kpts_mapping/kpts_mapping.npy");
   b.bundle_files.push_back("landmarks.json");
+  if (rec.settings.surface.enabled) b.bundle_files.push_back("kpts_mapping/surface_points.json");
   b.manifest.landmarks = rec;
 
   const std::string kp_key = step_key({{"step", "keypoints"},

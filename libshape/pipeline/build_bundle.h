@@ -48,6 +48,7 @@
 #include "libshape/deform/deform_to_template.h"
 #include "libshape/eval/evaluate_conversion.h"
 #include "libshape/landmarks/robust_vote.h"
+#include "libshape/landmarks/surface_points.h"
 #include "libshape/landmarks/vote_landmarks.h"
 #include "libshape/mesh/prepare_cad.h"
 #include "libshape/pca/pca.h"
@@ -68,6 +69,7 @@ struct BuildOptions {
   PcaOptions pca;
   VoteOptions vote;
   RobustVoteOptions robust;  // which annotations the vote sets aside (landmarks/robust_vote.h)
+  SurfacePointOptions surface;  // the voted landmarks' surface points (landmarks/surface_points.h)
   std::string landmark_split = "all";
   // With landmarks_from (a bundle of the same template topology): its landmark table carried over with a
   // confidence per landmark (landmarks/transfer_landmarks.h) instead of the vote; annotations and

@@ -62,6 +62,10 @@ BundleFormat bundle_format(int top) {
       "candidates";
   f.mirror = "mirror.npy: int64 (n,), vertex i's mirror image about the plane x = 0 is mirror[i]";
   f.keypoints = "keypoints.json: names, flip pairs, confidence per landmark";
+  f.surface_points =
+      "kpts_mapping/surface_points.json (voted tables only): per keypoint k a template face and barycentric "
+      "weights, landmark = sum_c weights[c] * V[vertices[c]], refined from the vertex [k, 0, 0]; the runtime "
+      "uses it when asked for surface-point landmarks";
   return f;
 }
 

@@ -163,9 +163,10 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(BuildInputs, cad_dir, models, annotations, in
 struct LandmarkParams {
   VoteOptions vote;
   RobustVoteOptions robust;
+  SurfacePointOptions surface;
   std::string split = "all";
 };
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(LandmarkParams, vote, robust, split)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(LandmarkParams, vote, robust, surface, split)
 
 struct BuildParams {
   PrepareOptions prepare;
@@ -197,8 +198,10 @@ struct BundleFormat {
   std::string blend;
   KptsMappingFormat kpts_mapping;
   std::string mirror, keypoints;
+  std::string surface_points;  // kpts_mapping/surface_points.json, in words
 };
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(BundleFormat, units, axes, scale, blend, kpts_mapping, mirror, keypoints)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(BundleFormat, units, axes, scale, blend, kpts_mapping, mirror, keypoints,
+                                   surface_points)
 
 // The format block of a bundle whose landmark table keeps `top` candidates per keypoint.
 BundleFormat bundle_format(int top);

@@ -1,6 +1,7 @@
 #include "libshape/runtime/shape_basis.h"
 
 #include <cmath>
+#include <fstream>
 #include <new>
 #include <regex>
 #include <sstream>
@@ -12,6 +13,7 @@
 #include "libshape/io/npy.h"
 #include "libshape/io/read_mesh.h"
 #include "libshape/landmarks/keypoint_semantics.h"
+#include "libshape/landmarks/landmarks_record.h"
 #include "libshape/template/mirror_record.h"
 
 namespace shape {
@@ -165,9 +167,41 @@ ShapeBasis ShapeBasis::load(const fs::path& dir, const ShapeBasisOptions& option
                   ", outside 0.." + std::to_string(b.num_vertices_ - 1));
     b.landmarks_(j) = static_cast<int>(id);
   }
-  b.S_landmarks_.resize(b.S_.rows(), 3 * kNumCarKeypoints);
+  b.landmark_kind_ = options.landmarks;
+  if (options.landmarks == LandmarkKind::SurfacePoint) {
+    const fs::path sp = dir / "kpts_mapping" / "surface_points.json";
+    if (!fs::exists(sp)) throw Error(quoted(sp) + ": missing (surface-point landmarks were asked for)");
+    const SurfacePointsRecord r = in_file(sp, [&] {
+      std::ifstream in(sp);
+      return nlohmann::json::parse(in).get<SurfacePointsRecord>();
+    });
+    if (r.vertex_count != b.num_vertices_ || r.face_count != b.F_.rows() ||
+        r.points.size() != static_cast<size_t>(kNumCarKeypoints) ||
+        r.landmark_vertices.size() != static_cast<size_t>(kNumCarKeypoints))
+      throw Error(quoted(sp) + ": made for " + std::to_string(r.vertex_count) + " vertices, " +
+                  std::to_string(r.face_count) + " faces, " + std::to_string(r.points.size()) +
+                  " points; the bundle has " + std::to_string(b.num_vertices_) + ", " +
+                  std::to_string(b.F_.rows()) + ", " + std::to_string(kNumCarKeypoints));
+    for (int j = 0; j < kNumCarKeypoints; ++j) {
+      const SurfacePoint& p = r.points[j];
+      if (r.landmark_vertices[j] != b.landmarks_(j))
+        throw Error(quoted(sp) + ": keypoint " + std::to_string(j) + " was refined from vertex " +
+                    std::to_string(r.landmark_vertices[j]) + ", kpts_mapping.npy's landmark is " +
+                    std::to_string(b.landmarks_(j)));
+      if (p.face < 0 || p.face >= b.F_.rows() || p.vertices[0] != b.F_(p.face, 0) ||
+          p.vertices[1] != b.F_(p.face, 1) || p.vertices[2] != b.F_(p.face, 2))
+        throw Error(quoted(sp) + ": keypoint " + std::to_string(j) + "'s point is not on a face of the bundle");
+    }
+    b.L_ = in_file(sp, [&] { return surface_landmark_map(r.points, b.num_vertices_); });
+    b.surface_points_ = r.points;
+  } else {
+    b.L_ = vertex_landmark_map(std::vector<int>(b.landmarks_.data(), b.landmarks_.data() + kNumCarKeypoints),
+                               b.num_vertices_);
+  }
+  b.S_landmarks_ = RowMatrixXd::Zero(b.S_.rows(), 3 * kNumCarKeypoints);
   for (int j = 0; j < kNumCarKeypoints; ++j)
-    b.S_landmarks_.middleCols(3 * j, 3) = b.S_.middleCols(3 * b.landmarks_(j), 3);
+    for (LandmarkMap::InnerIterator it(b.L_, j); it; ++it)
+      b.S_landmarks_.middleCols(3 * j, 3) += it.value() * b.S_.middleCols(3 * it.col(), 3);
 
   const fs::path kj = dir / "keypoints.json";
   if (fs::exists(kj)) {
@@ -290,7 +324,8 @@ void ShapeBasis::landmarks_backward_batch(const Eigen::Ref<const RowMatrixXd>& g
                 std::to_string(d_vertices.cols()));
   d_vertices.setZero();
   for (int j = 0; j < kNumCarKeypoints; ++j)
-    d_vertices.middleCols(3 * landmarks_(j), 3) += grad.middleCols(3 * j, 3);
+    for (LandmarkMap::InnerIterator it(L_, j); it; ++it)
+      d_vertices.middleCols(3 * it.col(), 3) += it.value() * grad.middleCols(3 * j, 3);
 }
 
 Eigen::MatrixXd ShapeBasis::blend(const Eigen::VectorXd& probs, const Eigen::VectorXd& coeffs) const {
@@ -305,16 +340,17 @@ void ShapeBasis::landmarks_batch(const Eigen::Ref<const RowMatrixXd>& V, Eigen::
                 std::to_string(V.cols()));
   if (out.rows() != V.rows() || out.cols() != 3 * kNumCarKeypoints)
     throw Error("landmarks: output must be " + std::to_string(V.rows()) + "×198");
-  for (int j = 0; j < kNumCarKeypoints; ++j) out.middleCols(3 * j, 3) = V.middleCols(3 * landmarks_(j), 3);
+  out.setZero();
+  for (int j = 0; j < kNumCarKeypoints; ++j)
+    for (LandmarkMap::InnerIterator it(L_, j); it; ++it)
+      out.middleCols(3 * j, 3) += it.value() * V.middleCols(3 * it.col(), 3);
 }
 
 Eigen::MatrixXd ShapeBasis::landmarks(const Eigen::MatrixXd& V) const {
   if (V.rows() != num_vertices_ || V.cols() != 3)
     throw Error("landmarks: the mesh must be " + std::to_string(num_vertices_) + "×3, got " +
                 std::to_string(V.rows()) + "×" + std::to_string(V.cols()));
-  Eigen::MatrixXd L(kNumCarKeypoints, 3);
-  for (int j = 0; j < kNumCarKeypoints; ++j) L.row(j) = V.row(landmarks_(j));
-  return L;
+  return L_ * V;
 }
 
 Eigen::MatrixXd ShapeBasis::blend_landmarks(const Eigen::VectorXd& probs,

@@ -10,6 +10,9 @@
 //   kpts_mapping/kpts_mapping.npy                       (66, T, 2) (vertex id, votes), int64 or GSNet's '<U4'
 //   wheels.json                                         optional (libshape/runtime/wheel_regions.h); when
 //                                                       absent the regions are derived at load
+//   kpts_mapping/surface_points.json                    optional: the landmarks as surface points
+//                                                       (libshape/landmarks/surface_points.h), used with
+//                                                       LandmarkKind::SurfacePoint
 // The coefficients of all clusters are one concatenated vector c = [c_0 | c_1 | ... ] of length
 // num_components() = Σ n_k, c_k at component_offset(k). `scale` multiplies the file's coordinates (GSNet's
 // release is at 0.35: load it with scale = 1/0.35 for metres); coefficients keep the files' meaning.
@@ -23,14 +26,21 @@
 
 #include <Eigen/Core>
 
+#include "libshape/landmarks/landmark_map.h"
 #include "libshape/runtime/wheel_regions.h"
 
 namespace shape {
 
 using RowMatrixXd = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
+// Which point stands for a keypoint: its landmark vertex (kpts_mapping.npy[k, 0, 0], GSNet's definition) or
+// the surface point refined from it (kpts_mapping/surface_points.json). Either way landmark extraction is
+// the fixed sparse linear map landmark_map(), so every landmark Jacobian stays linear in the vertices.
+enum class LandmarkKind { Vertex, SurfacePoint };
+
 struct ShapeBasisOptions {
   double scale = 1.0;  // multiplies every coordinate read (1/0.35 for GSNet's release)
+  LandmarkKind landmarks = LandmarkKind::Vertex;
 };
 
 // d vec(V) / d(probs, coeffs), rows in vec(V) order (vertex i, axis a → row 3i + a).
@@ -47,7 +57,10 @@ class ShapeBasis {
   // or has no rows or non-finite values or rows that are not orthonormal (|B Bᵀ − I| > 1e-8), a landmark
   // table that is not (66, T, 2) or names a vertex out of range, an invalid wheels.json, or a scale that is
   // not positive and finite; an invalid keypoints.json (libshape/landmarks/keypoint_semantics.h) or one whose
-  // landmarks differ from the table's; an invalid mirror.npy.
+  // landmarks differ from the table's; an invalid mirror.npy; with LandmarkKind::SurfacePoint, a missing or
+  // invalid kpts_mapping/surface_points.json (unreadable, another vertex or face count, a point whose corners
+  // are not its face's, weights that are negative or do not sum to 1, a point without a face, or refined from
+  // another vertex than the table's landmark).
   static ShapeBasis load(const std::filesystem::path& dir, const ShapeBasisOptions& options = {});
 
   int num_clusters() const { return static_cast<int>(components_.size()); }
@@ -61,6 +74,12 @@ class ShapeBasis {
     return landmarks_;
   }  // 66 vertex ids (each keypoint's top vote)
   const WheelRegions& wheel_regions() const { return wheels_; }
+  LandmarkKind landmark_kind() const { return landmark_kind_; }
+  // 66 × n: row j holds landmark j's weights on the vertices (e_v for a vertex, barycentric weights for a
+  // surface point); landmarks(V) = L·V, unscaled (V carries the bundle's scale).
+  const LandmarkMap& landmark_map() const { return L_; }
+  // The surface points (kpts_mapping/surface_points.json), empty when not loaded (LandmarkKind::Vertex).
+  const std::vector<SurfacePoint>& surface_points() const { return surface_points_; }
   // The 66 keypoint names (keypoints.json; ApolloCar3D's, data/apollocar3d_keypoints.json, for a bundle
   // without one such as GSNet's release), the left/right flip pairs (a, b), a < b, and each landmark's
   // confidence in [0, 1] (both empty without keypoints.json), and the template's vertex mirror map
@@ -79,7 +98,7 @@ class ShapeBasis {
   void blend_batch(const Eigen::Ref<const RowMatrixXd>& probs, const Eigen::Ref<const RowMatrixXd>& coeffs,
                    Eigen::Ref<RowMatrixXd> out) const;
 
-  // The 66 landmark vertices of V (n×3) → 66×3. Throws shape::Error when V is not n×3.
+  // The 66 landmarks of V (n×3) → 66×3: L·V (landmark_map()). Throws shape::Error when V is not n×3.
   Eigen::MatrixXd landmarks(const Eigen::MatrixXd& V) const;
   // N meshes, rows as blend_batch writes them (N×3n) → out N×198 (66 points × x, y, z).
   void landmarks_batch(const Eigen::Ref<const RowMatrixXd>& V, Eigen::Ref<RowMatrixXd> out) const;
@@ -113,8 +132,8 @@ class ShapeBasis {
                                       const Eigen::Ref<const RowMatrixXd>& grad,
                                       Eigen::Ref<RowMatrixXd> d_probs,
                                       Eigen::Ref<RowMatrixXd> d_coeffs) const;
-  // landmarks_batch: grad N×198 → d_vertices N×3n, zero but at landmark vertices (a vertex that several
-  // keypoints share gets the sum of their gradients). Throws when grad is not N×198 or d_vertices not N×3n.
+  // landmarks_batch: grad N×198 → d_vertices N×3n = grad·(L ⊗ I₃), zero but at the landmarks' vertices (a
+  // vertex that several keypoints use gets the weighted sum of their gradients). Throws when grad is not N×198 or d_vertices not N×3n.
   void landmarks_backward_batch(const Eigen::Ref<const RowMatrixXd>& grad,
                                 Eigen::Ref<RowMatrixXd> d_vertices) const;
 
@@ -140,6 +159,9 @@ class ShapeBasis {
   RowMatrixXd S_landmarks_;      // (K + C) × 198, the landmark columns of S_
   Eigen::MatrixXi F_;
   Eigen::VectorXi landmarks_;
+  LandmarkKind landmark_kind_ = LandmarkKind::Vertex;
+  LandmarkMap L_;
+  std::vector<SurfacePoint> surface_points_;
   WheelRegions wheels_;
   std::vector<std::string> keypoint_names_;
   std::vector<std::array<int, 2>> flip_pairs_;
