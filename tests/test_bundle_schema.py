@@ -38,8 +38,11 @@ def run(*args, check=True):
 def validate_schemas(bundle):
     schemas = {p.name: json.loads(p.read_text()) for p in SCHEMA_DIR.glob("*.schema.json")}
     store = {s["$id"]: s for s in schemas.values()}
-    for name, schema in [("manifest.json", "manifest.schema.json"), ("keypoints.json", "keypoints.schema.json"),
-                         ("clusters.json", "clusters.schema.json")]:
+    files = [("manifest.json", "manifest.schema.json"), ("keypoints.json", "keypoints.schema.json"),
+             ("clusters.json", "clusters.schema.json")]
+    if (bundle / "kpts_mapping" / "surface_points.json").exists():
+        files.append(("kpts_mapping/surface_points.json", "surface_points.schema.json"))
+    for name, schema in files:
         jsonschema.Draft202012Validator.check_schema(schemas[schema])
         v = jsonschema.Draft202012Validator(schemas[schema],
                                             resolver=jsonschema.RefResolver.from_schema(schemas[schema], store=store))
@@ -158,6 +161,9 @@ def main():
         else:
             basis = shapekit.ShapeBasis(str(bundle))
             assert list(basis.keypoint_names) == names
+            sb = shapekit.ShapeBasis(str(bundle), landmarks="surface_point")
+            assert sb.landmark_kind == "surface_point" and np.allclose(
+                np.asarray(sb.landmark_map).sum(axis=1), 1)
             assert [list(p) for p in basis.flip_pairs] == kp["flip_pairs"]
             assert np.allclose(np.asarray(basis.landmark_confidence), kp["confidence"])
             assert (np.asarray(basis.mirror_map) == mirror).all()
@@ -185,6 +191,23 @@ def main():
         lines = broken(bundle, tmp, "keypoints", bad_keypoints)
         assert any("keypoints.json: keypoint 5's landmark" in l for l in lines), lines
         assert any("keypoints.json: confidence of keypoint 7" in l for l in lines), lines
+
+        # Surface points: written by the vote, listed in the manifest, each on its face; a broken copy is named.
+        sp = json.loads((bundle / "kpts_mapping" / "surface_points.json").read_text())
+        _, faces = read_obj(bundle / "merge_mean_car_shape" / "merge_mean_car_model_0.obj")
+        table = np.load(bundle / "kpts_mapping" / "kpts_mapping.npy")
+        assert sp["landmark_vertices"] == table[:, 0, 0].tolist()
+        assert "kpts_mapping/surface_points.json" in manifest["files"], sorted(manifest["files"])
+        for k, q in enumerate(sp["points"]):
+            assert q["vertices"] == faces[q["face"]].tolist() and abs(sum(q["weights"]) - 1) < 1e-12, (k, q)
+        def bad_surface(b):
+            s = json.loads((b / "kpts_mapping" / "surface_points.json").read_text())
+            s["points"][2]["weights"] = [0.5, 0.5, 0.5]
+            s["points"][3]["face"] = (s["points"][3]["face"] + 1) % len(faces)
+            (b / "kpts_mapping" / "surface_points.json").write_text(json.dumps(s))
+        lines = broken(bundle, tmp, "surface", bad_surface)
+        assert any("surface_points.json: keypoint 2's point has weights" in l for l in lines), lines
+        assert any("surface_points.json: keypoint 3's point is not on face" in l for l in lines), lines
 
         def bad_manifest(b):
             m = json.loads((b / "manifest.json").read_text())

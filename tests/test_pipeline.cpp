@@ -196,7 +196,8 @@ TEST(Build, WholePipelineThenRerunSkipsEverything) {
   for (const auto& [rel, hash] : m["files"].items()) EXPECT_EQ(shape::sha256_file(out / rel), hash) << rel;
   for (const char* f :
        {"clusters.json", "basis.json", "landmarks.json", "kpts_mapping/kpts_mapping.npy",
-        "merge_mean_car_shape/merge_mean_car_model_0.obj", "pca_components/new_merge_1_components.npy"})
+        "kpts_mapping/surface_points.json", "merge_mean_car_shape/merge_mean_car_model_0.obj",
+        "pca_components/new_merge_1_components.npy"})
     EXPECT_TRUE(m["files"].contains(f)) << f;
   EXPECT_NE(first.output.find("\"eta_seconds\""), std::string::npos);
   // The manifest reads back as its typed record, and each car's conversion record is the one `deform`
