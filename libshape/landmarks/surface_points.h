@@ -50,9 +50,9 @@ struct SurfacePointFit {
 // Fits the surface points of `landmarks` (kNumCarKeypoints vertex ids, −1 for none) on `cars` (drawable,
 // select_drawable_cars) with intrinsics K. A keypoint that no car labels keeps its vertex (weight 1 on it,
 // on the lowest-id face around it). Deterministic for any thread count. Throws shape::Error when `landmarks`
-// has the wrong size or an id out of range, the meshes' faces differ between models or name a vertex out of
-// range, a vertex is on no face, a car's model has no mesh, a candidate lies behind a car's camera,
-// rings < 0, subdivisions < 1 or truncation_px is not positive.
+// has the wrong size or an id out of range, there is no mesh, the meshes' faces differ between models or
+// name a vertex out of range, a vertex is on no face, a car's model has no mesh, a candidate lies behind a
+// car's camera, rings < 0, subdivisions < 1 or truncation_px is not positive (or not finite).
 SurfacePointFit fit_surface_points(const CarMeshes& meshes, const std::vector<CarAnnotation>& cars,
                                    const Intrinsics& K, const std::vector<int>& landmarks,
                                    const SurfacePointOptions& options = {});
