@@ -2,7 +2,8 @@
 Schemas in data/schema/ (manifest.json, keypoints.json, clusters.json), `shapekit validate` must pass it and
 GSNet's release, and must name each deliberately broken copy's problem in a line of its own. Also: the
 derived flip pairs agree with the synthetic set's names (left <-> right), the robust vote rejects an
-annotation turned upside down, a table transferred with --landmarks-from, and one selected from 3D keypoints
+annotation turned upside down, a table transferred with --landmarks-from (its surface points copied exactly, or
+none when the source has none), and one selected from 3D keypoints
 with --keypoints3d (recomputed here in numpy). Exit 77 (skip) without numpy/jsonschema or the CLI."""
 import json
 import math
@@ -253,6 +254,22 @@ def main():
         assert np.median(d["agreement"]) > 0.3, d["agreement"]  # two sets of similar cars agree
         man2 = json.loads((bundle2 / "manifest.json").read_text())
         assert man2["inputs"]["annotations"] is None and man2["inputs"]["landmarks_from"]
+        # The surface points carry over exactly (faces and weights mean the same point on the shared
+        # topology), listed and hashed as a voted bundle lists them, their source recorded.
+        sp_file = "kpts_mapping/surface_points.json"
+        assert (bundle2 / sp_file).read_bytes() == (bundle / sp_file).read_bytes()
+        carried = man2["landmarks_transfer"]["surface_points"]
+        assert pathlib.Path(carried["from"]) == (bundle / sp_file).resolve(), carried
+        assert carried["sha256"] == man2["files"][sp_file] == manifest["files"][sp_file], carried
+        try:
+            import shapekit
+        except ImportError as e:
+            print(f"note: bindings not importable ({e}), transferred surface points not loaded")
+        else:
+            s1 = shapekit.ShapeBasis(str(bundle), landmarks="surface_point")
+            s2 = shapekit.ShapeBasis(str(bundle2), landmarks="surface_point")
+            assert s2.landmark_kind == "surface_point"
+            assert (np.asarray(s2.landmark_map) == np.asarray(s1.landmark_map)).all()
 
         # Landmarks from 3D keypoints: the second set's exact keypoints (synth's keypoints3d.json, each car's
         # in its CAD frame), one unknown; the conversions come from bundle2 (--from-shards), so this is fast.
@@ -269,6 +286,17 @@ def main():
         check_keypoints3d(bundle3, k3)
         man3 = json.loads((bundle3 / "manifest.json").read_text())
         assert man3["inputs"]["keypoints3d"]["path"].endswith("k3.json") and man3["landmarks"] is None
+        # A source without surface points (bundle3's table came from 3D keypoints): none written, said so.
+        bundle4 = tmp / "bundle4"
+        r = run("build", "--cad", inp2 / "car_models_json", "--models", inp2 / "car_models.csv", "--out", bundle4,
+                "--schedule", "quick", "--eval", "quick", "--clusters", 2, "--from-shards", bundle2,
+                "--landmarks-from", bundle3)
+        assert f"surface points: {bundle3 / sp_file} absent, none written" in r.stdout + r.stderr, r.stdout
+        assert not (bundle4 / sp_file).exists()
+        man4 = json.loads((bundle4 / "manifest.json").read_text())
+        assert man4["landmarks_transfer"]["surface_points"] is None and sp_file not in man4["files"]
+        validate_schemas(bundle4)
+        assert ": ok (" in run("validate", bundle4).stdout
         assert man3["landmarks_keypoints3d"]["keypoints"][4]["models_with_point"] == 3
         # One landmark source only, and a bad file stops the build before any work, naming the file.
         r = run(*build3, "--keypoints3d", inp2 / "k3.json", "--annotations", inp / "keypoints_vote.json", check=False)

@@ -162,7 +162,11 @@ TEST(Records, RoundTrips) {
   shape::Manifest transferred = m;
   transferred.landmarks.reset();
   transferred.landmarks_transfer =
-      shape::LandmarkTransferRecord{"/bundle", "fff", *m.keypoints, json{{"shift_mm", {1.5, 2}}}};
+      shape::LandmarkTransferRecord{"/bundle", "fff", *m.keypoints, json{{"shift_mm", {1.5, 2}}}, std::nullopt};
+  expect_round_trip(transferred);
+  EXPECT_TRUE(json(transferred)["landmarks_transfer"]["surface_points"].is_null());
+  transferred.landmarks_transfer->surface_points =
+      shape::CarriedSurfacePoints{"/bundle/kpts_mapping/surface_points.json", "abc"};
   expect_round_trip(transferred);
 
   shape::Manifest from_points = m;

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <iterator>
 
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
@@ -9,6 +10,7 @@
 #include "libshape/core/error.h"
 #include "libshape/io/read_mesh.h"
 #include "libshape/landmarks/kpts_mapping.h"
+#include "libshape/landmarks/landmarks_record.h"
 #include "libshape/pipeline/validate_bundle.h"
 
 namespace shape {
@@ -88,6 +90,24 @@ LandmarkTransfer transfer_landmarks(const fs::path& source, const std::vector<Ei
   t.table = read_kpts_mapping(source / "kpts_mapping" / "kpts_mapping.npy");
   const std::vector<int> landmarks = kpts_mapping_landmarks(t.table);
   const int K = static_cast<int>(landmarks.size());
+  const fs::path sp_file = source / "kpts_mapping" / "surface_points.json";
+  if (fs::exists(sp_file)) {
+    const std::string where = "'" + sp_file.string() + "': ";
+    std::ifstream in(sp_file, std::ios::binary);
+    t.surface_points_json.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    SurfacePointsRecord r;
+    try {
+      r = nlohmann::json::parse(t.surface_points_json).get<SurfacePointsRecord>();
+    } catch (const nlohmann::json::exception& e) {
+      throw Error(where + "not a surface-points record (" + e.what() + ")");
+    }
+    if (r.vertex_count != n || r.face_count != target_F.rows() || r.faces_sha256 != target_sha)
+      throw Error(where + "made for " + std::to_string(r.vertex_count) + " vertices, " +
+                  std::to_string(r.face_count) + " faces (sha256 " + r.faces_sha256.substr(0, 12) +
+                  "…), not this build's template");
+    if (r.landmark_vertices != landmarks || r.points.size() != landmarks.size())
+      throw Error(where + "its points or landmark_vertices do not match the table's landmarks");
+  }
   std::vector<double> src_conf(K, 0.0);
   std::vector<std::string> names;
   std::string names_source = "data/apollocar3d_keypoints.json";

@@ -597,20 +597,24 @@ void finish_given_table(Build& b, const KeypointSummary& summary, Clock::time_po
 }
 
 // The landmark table of another bundle of the same topology, carried over with a confidence per landmark
-// (landmarks/transfer_landmarks.h) → kpts_mapping/kpts_mapping.npy, keypoints.json, landmarks.json.
+// (landmarks/transfer_landmarks.h) → kpts_mapping/kpts_mapping.npy, keypoints.json, landmarks.json; and the
+// source's kpts_mapping/surface_points.json, copied exactly, when it has one.
 void transfer_landmarks_step(Build& b, const MeshSet& set) {
   const auto t0 = Clock::now();
   b.log.begin_step("landmarks", 0);
   const fs::path& from = b.opt.landmarks_from;
   const fs::path src_table = from / "kpts_mapping" / "kpts_mapping.npy";
   const fs::path src_kp = from / "keypoints.json";
+  const std::string surface_file = "kpts_mapping/surface_points.json";
+  const fs::path src_sp = from / surface_file;
   const std::string key = step_key({{"step", "landmarks_transfer"},
                                     {"version", b.version},
                                     {"flip_pairs", flip_pairs_rule()},
                                     {"meshes", mesh_hashes(b)},
                                     {"template", b.templ_sha},
                                     {"table", fs::exists(src_table) ? sha256_file(src_table) : ""},
-                                    {"keypoints", fs::exists(src_kp) ? sha256_file(src_kp) : ""}});
+                                    {"keypoints", fs::exists(src_kp) ? sha256_file(src_kp) : ""},
+                                    {"surface_points", fs::exists(src_sp) ? sha256_file(src_sp) : ""}});
   Source how;
   const LandmarkTransferRecord rec = b.run_cached<LandmarkTransferRecord>(
       "landmarks", key,
@@ -618,13 +622,22 @@ void transfer_landmarks_step(Build& b, const MeshSet& set) {
         const LandmarkTransfer t = transfer_landmarks(from, set_vertices(set), b.TF, b.mirror.vertex);
         int top = 1;
         for (const auto& c : t.table) top = std::max(top, static_cast<int>(c.size()));
-        return write_given_table(
-            b, t.table, top, t.record,
-            LandmarkTransferRecord{*b.manifest.inputs.landmarks_from, t.source_faces_sha256,
-                                   keypoint_summary(t.record), t.record.details});
+        LandmarkTransferRecord r{*b.manifest.inputs.landmarks_from, t.source_faces_sha256,
+                                 keypoint_summary(t.record), t.record.details, std::nullopt};
+        if (!t.surface_points_json.empty())
+          r.surface_points = CarriedSurfacePoints{absolute_path(src_sp), sha256_file(src_sp)};
+        auto written = write_given_table(b, t.table, top, t.record, r);
+        if (r.surface_points) {
+          write_text_atomically(b.opt.out / surface_file, t.surface_points_json);
+          written.first.push_back(surface_file);
+        }
+        return written;
       },
       how);
   b.manifest.landmarks_transfer = rec;
+  if (rec.surface_points) b.bundle_files.push_back(surface_file);
+  b.log.note(rec.surface_points ? "surface points carried over from " + rec.surface_points->from
+                                : "surface points: " + src_sp.string() + " absent, none written");
   finish_given_table(
       b, rec.keypoints, t0,
       std::string(how != Source::Computed ? "landmarks done before, skipped" : "landmarks transferred") +

@@ -207,14 +207,22 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(BundleFormat, units, axes, scale, blend, kpts
 BundleFormat bundle_format(int top);
 
 // landmarks.json of a bundle whose table was transferred from another (landmarks/transfer_landmarks.h).
+// The source's kpts_mapping/surface_points.json, carried into the bundle byte for byte.
+struct CarriedSurfacePoints {
+  std::string from;    // the source file
+  std::string sha256;  // of it (and of the copy)
+};
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(CarriedSurfacePoints, from, sha256)
+
 struct LandmarkTransferRecord {
   std::string transferred_from;  // the source bundle
   std::string source_faces_sha256;
   KeypointSummary keypoints;
   nlohmann::json details = nlohmann::json::object();  // the transfer's per-keypoint figures
+  std::optional<CarriedSurfacePoints> surface_points;  // null: the source has none, none written
 };
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(LandmarkTransferRecord, transferred_from, source_faces_sha256, keypoints,
-                                   details)
+                                   details, surface_points)
 
 struct RunCounts {
   int cars = 0;                                // cars this run was responsible for
