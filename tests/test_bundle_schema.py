@@ -297,6 +297,17 @@ def main():
         assert man4["landmarks_transfer"]["surface_points"] is None and sp_file not in man4["files"]
         validate_schemas(bundle4)
         assert ": ok (" in run("validate", bundle4).stdout
+        # A source whose surface points do not match its own table stops the build, naming the file.
+        badsrc = tmp / "badsrc"
+        shutil.copytree(bundle, badsrc)
+        s = json.loads((badsrc / sp_file).read_text())
+        s["landmark_vertices"][0] = (s["landmark_vertices"][0] + 1) % 1352
+        (badsrc / sp_file).write_text(json.dumps(s))
+        r = run("build", "--cad", inp2 / "car_models_json", "--models", inp2 / "car_models.csv", "--out",
+                tmp / "bundle5", "--schedule", "quick", "--eval", "quick", "--clusters", 2, "--quiet",
+                "--from-shards", bundle2, "--landmarks-from", badsrc, check=False)
+        assert r.returncode == 1 and f"'{badsrc / sp_file}': its points or landmark_vertices do not match" in r.stderr, \
+            r.stdout + r.stderr
         assert man3["landmarks_keypoints3d"]["keypoints"][4]["models_with_point"] == 3
         # One landmark source only, and a bad file stops the build before any work, naming the file.
         r = run(*build3, "--keypoints3d", inp2 / "k3.json", "--annotations", inp / "keypoints_vote.json", check=False)
