@@ -94,8 +94,8 @@ shapekit::Command cmd(
       app.add_flag("--allow-failures", b.allow_failures,
                    "build the bundle from the cars that converted (failed ones are listed in the manifest)");
       app.add_option("--landmarks-from", b.landmarks_from,
-                     "take the landmark table from this bundle (same template topology) instead of voting; "
-                     "no annotations needed");
+                     "take the landmark table (and surface points, where it has them) from this bundle (same "
+                     "template topology) instead of voting; no annotations needed");
       app.add_option("--keypoints3d", b.keypoints3d,
                      "take the landmarks from 66 3D points per CAD model (JSON, docs/landmarks.md) instead "
                      "of voting: the converted vertices nearest to them");

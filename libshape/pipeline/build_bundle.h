@@ -10,7 +10,8 @@
 //               pca_components/, basis.json
 //   landmarks   the 66-keypoint vote (landmarks/landmark_job.h) → kpts_mapping/, landmarks.json, and the
 //               table's names, flip pairs and confidence (landmarks/keypoint_semantics.h) → keypoints.json;
-//               or, with landmarks_from, another bundle's table transferred (landmarks/transfer_landmarks.h);
+//               or, with landmarks_from, another bundle's table transferred (landmarks/transfer_landmarks.h),
+//               with its kpts_mapping/surface_points.json copied exactly where it has one;
 //               or, with keypoints3d, the vertices nearest given 3D keypoints (landmarks/keypoints3d.h)
 //   (template)  the template's left/right vertex map (template/mirror_record.h) → mirror.npy
 //   manifest    manifest.json: inputs with content hashes, every parameter, tool version, template hash,
@@ -72,8 +73,8 @@ struct BuildOptions {
   SurfacePointOptions surface;  // the voted landmarks' surface points (landmarks/surface_points.h)
   std::string landmark_split = "all";
   // With landmarks_from (a bundle of the same template topology): its landmark table carried over with a
-  // confidence per landmark (landmarks/transfer_landmarks.h) instead of the vote; annotations and
-  // intrinsics are then not needed.
+  // confidence per landmark (landmarks/transfer_landmarks.h) instead of the vote, and its surface points
+  // copied byte for byte when it has them; annotations and intrinsics are then not needed.
   std::filesystem::path landmarks_from;
   // With keypoints3d (a file of 66 3D points per CAD model, landmarks/keypoints3d.h): the landmark table
   // selected from those points instead of the vote. Exclusive with landmarks_from and with annotations and
