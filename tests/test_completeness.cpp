@@ -8,6 +8,7 @@
 #include <iostream>
 #include <random>
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -186,6 +187,60 @@ TEST(SurfaceCompleteness, GradientMatchesFiniteDifferences) {
   EXPECT_LT(g0.norm(), 1e-9);
 }
 
+// Samples inside the mesh weigh the inside weight, those outside 1: the weight is the one a brute-force
+// point-in-convex-mesh test gives, the value is linear in it, and the gradient with it matches central
+// differences with fixed and with re-queried correspondences.
+TEST(SurfaceCompleteness, InsideWeightScalesTheSamplesInsideTheMesh) {
+  Eigen::MatrixXd X;
+  Eigen::MatrixXi F;
+  shape::make_spherified_cube(3, X, F);  // vertices on the unit sphere: a convex mesh, faces wound outwards
+  std::mt19937 rng(23);
+  std::normal_distribution<double> g(0, 1);
+  std::uniform_real_distribution<double> r(0.5, 1.5);
+  Eigen::MatrixXd P(400, 3);
+  for (int i = 0; i < P.rows(); ++i) {
+    Eigen::Vector3d d(g(rng), g(rng), g(rng));
+    P.row(i) = (r(rng) * d.normalized()).transpose();
+  }
+  const int n = static_cast<int>(X.rows());
+  int inside = 0;
+  shape::SurfaceCompleteness term(P, F, n, 0.05);
+  term.set_inside_weight(0.25);
+  const double e = term.accumulate(X);
+  for (int j = 0; j < P.rows(); ++j) {
+    bool in = true;  // behind every face's plane
+    for (int f = 0; f < F.rows(); ++f) {
+      const Eigen::Vector3d x0 = X.row(F(f, 0)), x1 = X.row(F(f, 1)), x2 = X.row(F(f, 2));
+      in = in && (x1 - x0).cross(x2 - x0).dot(P.row(j).transpose() - x0) < 0;
+    }
+    inside += in;
+    EXPECT_EQ(term.sample_weights()(j), in ? 0.25 : 1.0) << "sample " << j;
+  }
+  EXPECT_GT(inside, 50);
+  EXPECT_LT(inside, 350);
+  shape::SurfaceCompleteness all(P, F, n, 0.05), outside_only(P, F, n, 0.05);
+  outside_only.set_inside_weight(0);
+  const double e1 = all.accumulate(X), e0 = outside_only.accumulate(X);
+  EXPECT_GT(e1 - e0, 0.01);
+  EXPECT_NEAR(e, e0 + 0.25 * (e1 - e0), 1e-12);
+  // Gradient, on a mesh no longer convex (the weight then follows each sample's nearest face).
+  std::uniform_real_distribution<double> scale(0.95, 1.15);
+  for (int i = 0; i < X.rows(); ++i) X.row(i) *= scale(rng);
+  for (const int interval : {1, 1000}) {
+    shape::SurfaceCompleteness t(P, F, n, 0.05);
+    t.set_inside_weight(0.25);
+    t.set_query_interval(interval);
+    Eigen::MatrixXd grad = Eigen::MatrixXd::Zero(n, 3);
+    EXPECT_GT(t.accumulate(X, 2.0, &grad), 0.0);
+    const Eigen::MatrixXd fd = shape::test::central_differences(
+        X, [&](const Eigen::MatrixXd& Y) { return 2.0 * t.accumulate(Y); });
+    EXPECT_LT((grad - fd).norm() / fd.norm(), 1e-6) << "interval " << interval;
+  }
+  EXPECT_THROW(term.set_inside_weight(-0.1), shape::Error);
+  EXPECT_THROW(term.set_inside_weight(NAN), shape::Error);
+  EXPECT_THROW(term.set_inside_weight(INFINITY), shape::Error);
+}
+
 TEST(SurfaceCompleteness, CorrespondencesAreTheNearestPointsOnAnEvenMesh) {
   Eigen::MatrixXd X;
   Eigen::MatrixXi F;
@@ -304,6 +359,11 @@ TEST(DeformToTemplate, RejectsBadCompletenessOptions) {
     EXPECT_THROW(shape::deform_to_template(B, BF, T, TF, o), shape::Error);
     *field = keep;
   }
+  for (const double w : {-0.5, double(NAN), double(INFINITY)}) {
+    o.completeness_inside_weight = w;
+    EXPECT_THROW(shape::validate_deform_options(o), shape::Error);
+  }
+  o.completeness_inside_weight = 0.5;
   o.completeness_weight = 0;  // off: its other fields are not used
   o.completeness_samples = 0;
   EXPECT_NO_THROW(shape::validate_deform_options(o));
@@ -321,7 +381,8 @@ TEST(DeformCli, CompletenessFlagsAreRecorded) {
       "deform --cad '" + (dir / "box.obj").string() +
       "' --schedule 16:1e-3:4 --views 8 --threads 1 --surface-views 8 --surface-res 64 --completeness-weight "
       "0.5 "
-      "--completeness-samples 300 --completeness-stages 3 --completeness-query-interval 2 --out '" +
+      "--completeness-samples 300 --completeness-stages 3 --completeness-query-interval 2 "
+      "--completeness-inside-weight 0.75 --out '" +
       (dir / "out").string() + "'");
   ASSERT_EQ(run.status, 0) << run.output;
   std::ifstream in(dir / "out" / "box.json");
@@ -330,6 +391,7 @@ TEST(DeformCli, CompletenessFlagsAreRecorded) {
   EXPECT_EQ(p["completeness_samples"], 300);
   EXPECT_EQ(p["completeness_stages"], 3);
   EXPECT_EQ(p["completeness_query_interval"], 2);
+  EXPECT_EQ(p["completeness_inside_weight"], 0.75);
   const auto bad = shape::test::run_cli("deform --cad '" + (dir / "box.obj").string() +
                                         "' --completeness-stages 0 --out '" + (dir / "bad").string() + "'");
   EXPECT_NE(bad.status, 0);

@@ -350,8 +350,9 @@ TEST(DeformToTemplate, SymmetricConversionIsExactlyMirrorSymmetric) {
 
 // `--no-symmetry` gives what the converter gave before symmetric conversion existed: the vertex sum of a
 // short conversion of the lopsided box as shapekit 6809297 (main before this change) wrote it (with the
-// orientation barrier and repair and the thin-part weights, which came later, turned off: the short stages
-// end below repeat_below_iou, so the thin-part weights would apply), and the option recorded in the sidecar
+// orientation barrier and repair, the thin-part weights and the completeness term, which came later, turned
+// off: the short stages end below repeat_below_iou, so the thin-part weights would apply), and the option
+// recorded in the sidecar
 // either way. The sum is that of the float SIMD rasterizer (issue 17, fourth round), bit-identical on AVX2
 // and AVX-512 (CPUs without FMA round differently), with the nearest points of mesh/closest_point_tree.h's
 // own hierarchy (0.6.0; CGAL's AABB tree, which rounds differently, gave (22.921109583095948,
@@ -370,7 +371,7 @@ TEST(DeformCli, NoSymmetryGivesTheOldResultAndTheSettingIsRecorded) {
   const auto old = shape::test::run_cli(
       common +
       " --no-symmetry --orientation-weight 0 --orientation-repair-rounds 0 --thin-laplacian-weight 0.03"
-      " --thin-flatten-weight 0.0003 --out '" +
+      " --thin-flatten-weight 0.0003 --completeness-weight 0 --out '" +
       (dir / "off").string() + "'");
   ASSERT_EQ(old.status, 0) << old.output;
   const auto sym = shape::test::run_cli(common + " --out '" + (dir / "on").string() + "'");

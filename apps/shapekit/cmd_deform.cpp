@@ -43,7 +43,7 @@ struct Options {
       completeness_query_interval = 0;
   double surface_weight = -1, repeat_below_iou = -1, plateau_min_gain = -1, orientation_weight = -1,
          repeat_min_gain = -1, laplacian_weight = -1, flatten_weight = -1, thin_laplacian_weight = -1,
-         thin_flatten_weight = -1, completeness_weight = -1;
+         thin_flatten_weight = -1, completeness_weight = -1, completeness_inside_weight = -1;
   unsigned seed = 0;
   bool reference = false, no_symmetry = false, full_surface_queries = false;
   shape::PrepareOptions prepare;
@@ -74,6 +74,7 @@ shape::DeformOptions make_options(const Options& o) {
   if (o.completeness_samples > 0) d.completeness_samples = o.completeness_samples;
   if (o.completeness_stages > 0) d.completeness_stages = o.completeness_stages;
   if (o.completeness_query_interval > 0) d.completeness_query_interval = o.completeness_query_interval;
+  if (o.completeness_inside_weight >= 0) d.completeness_inside_weight = o.completeness_inside_weight;
   if (o.plateau_window >= 0) d.plateau_window = o.plateau_window;
   if (o.plateau_min_gain >= 0) d.plateau_min_gain = o.plateau_min_gain;
   d.mirror_plane = nlohmann::json(o.mirror_plane).get<shape::MirrorPlane>();
@@ -162,18 +163,22 @@ shapekit::Command cmd(
           ->check(shapekit::int_range(1, 1000000));
       app.add_option("--completeness-weight", o->completeness_weight,
                      "weight of the term pulling the mesh towards samples of the CAD's outer surface (the "
-                     "3D term's other direction; 0: off, the default)")
+                     "3D term's other direction; default 0.4, 0: off)")
           ->check(shapekit::finite_range(0.0, 1e6));
       app.add_option("--completeness-samples", o->completeness_samples,
-                     "points drawn over the CAD for that term, the visible ones kept (default 4000)")
+                     "points drawn over the CAD for that term, the visible ones kept (default 2000)")
           ->check(shapekit::int_range(1, 10000000));
       app.add_option("--completeness-stages", o->completeness_stages,
-                     "that term is on in the last N stages of the schedule (default 2)")
+                     "that term is on in the last N stages of the schedule (default 4)")
           ->check(shapekit::int_range(1, 1000));
       app.add_option("--completeness-query-interval", o->completeness_query_interval,
                      "re-query that term's nearest mesh points every N steps, keeping them in between "
-                     "(default 5)")
+                     "(default 20)")
           ->check(shapekit::int_range(1, 1000000));
+      app.add_option("--completeness-inside-weight", o->completeness_inside_weight,
+                     "weight of that term's samples lying inside the mesh (behind their nearest face) "
+                     "relative to those outside (default 0.5)")
+          ->check(shapekit::finite_range(0.0, 1e6));
       app.add_option("--plateau-window", o->plateau_window,
                      "early stopping: end a stage once the mean loss of its last N steps is not below the "
                      "N before by --plateau-min-gain (0: off, the default)")

@@ -76,6 +76,11 @@ void DeformObjective::set_completeness_query_interval(int interval) {
   if (completeness_) completeness_->set_query_interval(interval);
 }
 
+void DeformObjective::set_completeness_inside_weight(double w) {
+  if (!(w >= 0 && std::isfinite(w))) throw Error("deform objective: completeness inside weight must be finite and ≥ 0");
+  if (completeness_) completeness_->set_inside_weight(w);
+}
+
 void DeformObjective::set_orientation_weight(double w) {
   if (!(w >= 0 && std::isfinite(w))) throw Error("deform objective: loss weights must be finite and ≥ 0");
   // ε: a millionth of the normalized CAD's squared size (longest side 1 there), far below any face the

@@ -81,6 +81,9 @@ class DeformObjective {
   // shape::Error when interval < 1.
   void set_completeness_mirror(bool on);
   void set_completeness_query_interval(int interval);
+  // The completeness term's weight of samples behind the mesh (SurfaceCompleteness::set_inside_weight). No
+  // effect without completeness samples. Throws shape::Error when w is negative or not finite.
+  void set_completeness_inside_weight(double w);
 
   const std::vector<Camera>& cameras() const { return cameras_; }
   // The current stage's target silhouette of view v (resolution², row-major, 1 inside).

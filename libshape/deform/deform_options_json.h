@@ -39,6 +39,7 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(DeformOptions, views, camera_angles, views_pe
                                    surface_weight, surface_epsilon, surface_views, surface_resolution,
                                    surface_half_queries, surface_query_interval, completeness_weight,
                                    completeness_samples, completeness_stages, completeness_query_interval,
+                                   completeness_inside_weight,
                                    orientation_weight, orientation_margin, orientation_repair_rounds,
                                    orientation_repair_steps, repeat_below_iou, repeat_min_gain,
                                    max_stage_repeats, thin_laplacian_weight, thin_flatten_weight,

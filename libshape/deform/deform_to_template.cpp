@@ -122,8 +122,11 @@ void validate_deform_options(const DeformOptions& o) {
         "deform: bad surface term (epsilon must be > 0, views ≥ 1, resolution in [4, 4096], query interval "
         "≥ 1)");
   if (o.completeness_weight > 0 &&
-      (o.completeness_samples < 1 || o.completeness_stages < 1 || o.completeness_query_interval < 1))
-    throw Error("deform: bad completeness term (samples, stages and query interval must be ≥ 1)");
+      (o.completeness_samples < 1 || o.completeness_stages < 1 || o.completeness_query_interval < 1 ||
+       !(o.completeness_inside_weight >= 0) || !std::isfinite(o.completeness_inside_weight)))
+    throw Error(
+        "deform: bad completeness term (samples, stages and query interval must be ≥ 1, the inside weight "
+        "finite and ≥ 0)");
   if (!(o.orientation_margin >= 0 && o.orientation_margin < 1) || o.orientation_repair_rounds < 0 ||
       o.orientation_repair_steps < 0)
     throw Error("deform: orientation_margin must be in [0, 1), the repair's rounds and steps ≥ 0");
@@ -157,6 +160,7 @@ DeformOptions reference_deform_options() {
   o.init = DeformInit::Template;
   o.stage_end_lr = 1.0;
   o.surface_weight = 0.0;
+  o.completeness_weight = 0.0;
   o.repeat_below_iou = 0.0;  // SoftRas's fixed 2000 steps
   o.orientation_weight = 0.0;
   o.orientation_repair_rounds = 0;
@@ -247,6 +251,7 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
   objective.set_mirror_partners(partner);
   objective.set_completeness_mirror(o.symmetry && o.surface_half_queries);
   objective.set_completeness_query_interval(o.completeness_query_interval);
+  objective.set_completeness_inside_weight(o.completeness_inside_weight);
   if (o.symmetry && o.surface_half_queries) objective.set_surface_mirror(mirror);
   objective.set_surface_query_interval(o.surface_query_interval);
   ViewSampler sampler(static_cast<int>(rendered.size()), per_step, o.seed);

@@ -109,10 +109,14 @@ struct DeformOptions {
   // repeats of those stages and the orientation repair too), its correspondences re-queried every
   // completeness_query_interval steps and kept in between. Symmetric conversions with
   // surface_half_queries take one side's samples per query, the side alternating. Weight 0: off.
-  double completeness_weight = 0;
-  int completeness_samples = 4000;
-  int completeness_stages = 2;
-  int completeness_query_interval = 5;
+  double completeness_weight = 0.4;
+  int completeness_samples = 2000;
+  int completeness_stages = 4;
+  int completeness_query_interval = 20;
+  // The weight of completeness samples behind the face of their nearest mesh point (inside the mesh: the
+  // CAD's recesses the mesh spans and parts seen through openings, which pull the mesh inwards and off the
+  // silhouettes) relative to those in front (SurfaceCompleteness::set_inside_weight). 1: all alike.
+  double completeness_inside_weight = 0.5;
   // Orientation barrier (deform/orientation_barrier.h): faces kept turned the way the template's are, the
   // penalty starting when the cosine between a face's normal and its template normal falls below the
   // margin. It keeps the correspondence from folding (faces flipped against the template, counted by
@@ -220,7 +224,8 @@ struct DeformResult {
 // β outside [0, 1), a weight negative or not finite, camera_distance not positive, viewing angle outside
 // (0, 90), view_phase not finite, cull_eps outside [0, 0.5), the 3D term on with ε not > 0, surface_views
 // < 1, surface_resolution outside [4, 4096] or surface_query_interval < 1, the completeness term on with
-// completeness_samples, completeness_stages or completeness_query_interval < 1, plateau_window < 0, plateau_min_gain negative or not finite,
+// completeness_samples, completeness_stages or completeness_query_interval < 1 or
+// completeness_inside_weight negative or not finite, plateau_window < 0, plateau_min_gain negative or not finite,
 // stage_end_lr outside (0, 1], a camera angle not finite or at distance ≤ 0, repeat_below_iou outside
 // [0, 1], repeat_min_gain negative or not finite, max_stage_repeats < 0, a thin-part weight negative or not
 // finite, untangle_rounds < 0, init_fill outside (0, 1), or the

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <string>
 
+#include <Eigen/Geometry>
 #include <flann/flann.hpp>
 
 #include "libshape/core/error.h"
@@ -43,6 +44,12 @@ void SurfaceCompleteness::set_query_interval(int interval) {
   interval_ = interval;
 }
 
+void SurfaceCompleteness::set_inside_weight(double w) {
+  if (!(w >= 0 && std::isfinite(w)))
+    throw Error("surface completeness: the inside weight must be finite and ≥ 0, got " + std::to_string(w));
+  inside_weight_ = w;
+}
+
 void SurfaceCompleteness::query(const Eigen::MatrixXd& X, int side) {
   if (!X.allFinite()) throw Error("surface completeness: a vertex coordinate is not finite");
   const Eigen::Index s = samples_.rows();
@@ -51,6 +58,7 @@ void SurfaceCompleteness::query(const Eigen::MatrixXd& X, int side) {
     if (side < 0 || (samples_(j, 0) >= 0) == (side == 0)) active.push_back(static_cast<int>(j));
   face_.setConstant(s, -1);
   bary_.setZero(s, 3);
+  sample_weight_.setOnes(s);
   active_ = static_cast<int>(active.size());
   if (active.empty()) return;
   // FLANN wants row-major contiguous rows.
@@ -76,6 +84,13 @@ void SurfaceCompleteness::query(const Eigen::MatrixXd& X, int side) {
       const double d = (b[0] * x0 + b[1] * x1 + b[2] * x2 - p).squaredNorm();
       if (d < best) best = d, face_(active[a]) = f, bary_.row(active[a]) = b.transpose();
     }
+    if (inside_weight_ != 1) {
+      const int f = face_(active[a]);
+      const Eigen::Vector3d x0 = X.row(F_(f, 0)), x1 = X.row(F_(f, 1)), x2 = X.row(F_(f, 2));
+      const Eigen::Vector3d q =
+          bary_(active[a], 0) * x0 + bary_(active[a], 1) * x1 + bary_(active[a], 2) * x2;
+      if ((x1 - x0).cross(x2 - x0).dot(p - q) < 0) sample_weight_(active[a]) = inside_weight_;
+    }
   }
 }
 
@@ -99,9 +114,9 @@ double SurfaceCompleteness::accumulate(const Eigen::MatrixXd& X, double weight, 
         bary_(j, 0) * X.row(F_(f, 0)) + bary_(j, 1) * X.row(F_(f, 1)) + bary_(j, 2) * X.row(F_(f, 2));
     const Eigen::RowVector3d d = q - samples_.row(j);
     const double r = std::sqrt(d.squaredNorm() + eps2);
-    sum += r - epsilon_;
+    sum += sample_weight_(j) * (r - epsilon_);
     if (!grad) continue;
-    const Eigen::RowVector3d g = (scale / r) * d;
+    const Eigen::RowVector3d g = (sample_weight_(j) * scale / r) * d;
     for (int k = 0; k < 3; ++k) grad->row(F_(f, k)) += bary_(j, k) * g;
   }
   return sum / static_cast<double>(active_);

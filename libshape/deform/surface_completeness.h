@@ -6,10 +6,11 @@
 // PyTorch3D's mesh fitting. Where the CAD has parts the mesh does not reach (a mirror, the bumper's lip,
 // the step into a wheel arch), no vertex is near them for the one-sided term to pull.
 //
-// E = mean over samples j of ρ(|q_j − p_j|), p_j the sample and q_j = Σ_k b_jk · X(F(f_j, k)) the point of
-// face f_j at barycentric coordinates b_j, ρ(d) = sqrt(d² + ε²) − ε as in the one-sided term.
-// dE/dX(F(f_j, k)) = b_jk (q_j − p_j) / (s · sqrt(d_j² + ε²)), s the number of samples: exact for fixed
-// (f_j, b_j), linear in the vertices. The correspondence (f_j, b_j) is the nearest point of the faces
+// E = mean over samples j of w_j · ρ(|q_j − p_j|), p_j the sample, w_j its weight (1, or set_inside_weight's
+// for a sample behind its face) and q_j = Σ_k b_jk · X(F(f_j, k)) the point of face f_j at barycentric
+// coordinates b_j, ρ(d) = sqrt(d² + ε²) − ε as in the one-sided term.
+// dE/dX(F(f_j, k)) = w_j b_jk (q_j − p_j) / (s · sqrt(d_j² + ε²)), s the number of samples: exact for fixed
+// (f_j, b_j, w_j), linear in the vertices. The correspondence (f_j, b_j) is the nearest point of the faces
 // around the vertex nearest to p_j (a k-d tree of the vertices, FLANN, rebuilt at each query): the exact
 // nearest point of the mesh wherever the nearest face touches the nearest vertex, which holds on the
 // template's evenly sized faces but for rare cases near long faces (then a point at most as far as the
@@ -46,11 +47,20 @@ class SurfaceCompleteness {
   // Correspondences re-queried every `interval`-th accumulate() call (1: every call, the default). Throws
   // shape::Error when interval < 1.
   void set_query_interval(int interval);
+  // The weight of a sample behind the face of its nearest mesh point (against that face's normal, the
+  // faces wound outwards as the template's are: CAD surface inside the mesh, e.g. a recess the mesh spans
+  // or a part seen through an opening) relative to one in front (1); decided at each query and kept with
+  // the correspondence, so the term stays smooth between queries. E is then the mean over the samples of
+  // the weighted ρ. 1: every sample alike (the default). Throws shape::Error when w is negative or not
+  // finite.
+  void set_inside_weight(double w);
 
   // The current correspondences (after at least one call): the face of each active sample (−1 for a
-  // sample of the side not used until the next query) and its barycentric coordinates (s×3).
+  // sample of the side not used until the next query), its barycentric coordinates (s×3) and its weight
+  // (1, or the inside weight for a sample behind its face).
   const Eigen::VectorXi& faces() const { return face_; }
   const Eigen::MatrixXd& barycentric() const { return bary_; }
+  const Eigen::VectorXd& sample_weights() const { return sample_weight_; }
 
  private:
   void query(const Eigen::MatrixXd& X, int side);
@@ -62,10 +72,12 @@ class SurfaceCompleteness {
   std::vector<int> ring_start_, ring_;  // faces around each vertex (CSR)
   Eigen::VectorXi face_;                // per sample, −1 when inactive
   Eigen::MatrixXd bary_;
+  Eigen::VectorXd sample_weight_;
   int active_ = 0;  // samples with a face
   bool mirror_ = false;
   int interval_ = 1;
   long calls_ = 0;
+  double inside_weight_ = 1;
 };
 
 }  // namespace shape
