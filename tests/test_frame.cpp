@@ -20,6 +20,7 @@
 #include "libshape/render/camera.h"
 #include "libshape/render/rasterize_faces.h"
 #include "libshape/synth/procedural_car.h"
+#include "libshape/synth/thin_part_shapes.h"
 #include "libshape/template/spherified_cube.h"
 #include "test_support.h"
 
@@ -159,10 +160,56 @@ TEST(CanonicalFrame, WithoutGroundContactKeepsTheCADAxes) {
   EXPECT_NE(shape::describe(f).find("state --up"), std::string::npos);
 }
 
+TEST(CanonicalFrame, TheWidthIsTheAxisTheCADIsSymmetricAcross) {
+  // The procedural aircraft's 4 m wingspan is (with its fuselage) its longest extent; it is mirror-symmetric across the span,
+  // not across the fuselage, so the fuselage is the length, in its own frame and turned a quarter about
+  // its up axis (the span along z). The motorbike and the spoiler car are longest along their length and
+  // symmetric across their width: the two rules agree.
+  Eigen::Matrix3d yaw;  // p' = yaw p: x → z, z → −x
+  yaw << 0, 0, -1, 0, 1, 0, 1, 0, 0;
+  for (const shape::ThinPartShape& s : shape::make_thin_part_shapes())
+    for (const bool turned : {false, true}) {
+      const Eigen::MatrixXd V = turned ? Eigen::MatrixXd(s.V * yaw.transpose()) : s.V;
+      const shape::CanonicalFrame f = shape::canonical_frame(V, s.F, {}, s.name);
+      // The composed map canonical ← CAD ← the shape's own frame: its length axis z becomes canonical z.
+      const Eigen::Matrix3d M = turned ? Eigen::Matrix3d(f.rotation * yaw) : f.rotation;
+      EXPECT_NEAR(std::abs(M(2, 2)), 1.0, 1e-12) << s.name << (turned ? " turned" : "") << ": "
+                                                 << shape::describe(f);
+      EXPECT_NEAR(std::abs(M(1, 1)), 1.0, 1e-12) << s.name << ": " << shape::describe(f);
+      // The aircraft's span and fuselage are both 4 m long: the extent rule takes the first axis, x, which
+      // is the span in the shape's own frame (the symmetry rule corrects it) and the fuselage turned.
+      const bool corrected = s.name == "thin-aircraft" && !turned;
+      EXPECT_EQ(f.length_source, corrected ? "symmetry" : "detected") << s.name;
+      const int width = turned ? 2 : 0, length = turned ? 0 : 2;
+      EXPECT_LT(f.mirror_asymmetry[width], 0.0025) << s.name;
+      EXPECT_GT(f.mirror_far_share[length], 0.1) << s.name;
+      EXPECT_EQ(f.mirror_asymmetry[1], -1) << s.name;  // the up axis is not measured
+      if (corrected)
+        EXPECT_NE(shape::describe(f).find("mirror-symmetric across x"), std::string::npos)
+            << shape::describe(f);
+    }
+  // The figures are part of the record and survive it; a stated --front measures nothing.
+  const shape::ThinPartShape aircraft = shape::make_thin_part_shapes()[0];
+  const shape::CanonicalFrame f = shape::canonical_frame(aircraft.V, aircraft.F, {}, "a.obj");
+  const shape::CanonicalFrame g = shape::canonical_frame_from_json(nlohmann::json(f), "a.json");
+  EXPECT_EQ(g.mirror_asymmetry, f.mirror_asymmetry);
+  EXPECT_EQ(g.mirror_far_share, f.mirror_far_share);
+  EXPECT_EQ(g.length_source, "symmetry");
+  nlohmann::json old = nlohmann::json(f);
+  old.erase("mirror_asymmetry"), old.erase("mirror_far_share");  // a record written before 0.7
+  EXPECT_EQ(shape::canonical_frame_from_json(old, "a.json").mirror_asymmetry[0], -1);
+  shape::FrameOptions o;
+  o.front = "+z";
+  const shape::CanonicalFrame h = shape::canonical_frame(aircraft.V, aircraft.F, o, "a.obj");
+  EXPECT_EQ(h.length_source, "stated");
+  EXPECT_EQ(h.mirror_asymmetry, (std::array<double, 3>{-1, -1, -1}));
+}
+
 TEST(CanonicalFrame, ApolloCar3DKeepsTheIdentityRotation) {
   SHAPEKIT_REQUIRE_SHARED();
   int cars = 0;
   double worst = 1;
+  double width_asym = 0, width_far = 0, length_asym = 1, length_far = 1;
   std::string worst_car;
   for (const auto& e : std::filesystem::directory_iterator(shape::test::apollo_dir() / "car_models_json")) {
     Eigen::MatrixXd V;
@@ -173,10 +220,15 @@ TEST(CanonicalFrame, ApolloCar3DKeepsTheIdentityRotation) {
         << e.path() << ": " << shape::describe(f) << "; scores " << nlohmann::json(f)["up_scores"].dump();
     EXPECT_EQ(f.translation, Eigen::Vector3d::Zero()) << e.path();  // the origin the poses refer to
     if (f.up_margin < worst) worst = f.up_margin, worst_car = e.path().stem().string();
+    EXPECT_EQ(f.length_source, "detected") << e.path();  // the symmetry rule agrees with the extent
+    width_asym = std::max(width_asym, f.mirror_asymmetry[0]), width_far = std::max(width_far, f.mirror_far_share[0]);
+    length_asym = std::min(length_asym, f.mirror_asymmetry[2]), length_far = std::min(length_far, f.mirror_far_share[2]);
     ++cars;
   }
   EXPECT_EQ(cars, 79);
-  std::cout << "smallest up-detection margin on ApolloCar3D: " << worst << " (" << worst_car << ")\n";
+  std::cout << "smallest up-detection margin on ApolloCar3D: " << worst << " (" << worst_car << ")\n"
+            << "mirror asymmetry / far share across the width at most " << width_asym << " / " << width_far
+            << ", across the length at least " << length_asym << " / " << length_far << "\n";
 }
 
 namespace {

@@ -20,6 +20,29 @@ constexpr const char* kAxisNames = "xyz";
 // Below this margin between the best and the second-best ground score the up detection is not trusted.
 constexpr double kAmbiguousMargin = 0.05;
 
+// The mirror-symmetry rule of the length axis: a horizontal axis counts as one the CAD is mirror-symmetric
+// across when, about the best plane across it, the robust mirror distance is at most this share of the
+// model's size and at most this share of the surface has no mirror image within 1 % of the size. Measured
+// (docs/conversion.md, "Canonical frame and units"): across the width of the 79 ApolloCar3D cars at most
+// 0.0012 / 4.2 %, across their length at least 0.0052 / 26 %; the procedural aircraft 0 across its span,
+// 0.0037 / 20 % across its fuselage.
+constexpr double kSymmetricAsymmetry = 0.0025;
+constexpr double kSymmetricFarShare = 0.1;
+
+// Fewer samples than the sagittal plane's own search: the rule only has to tell a mirror image (a few
+// millimetres) from none (centimetres), and it runs on every model whose front is not stated.
+SagittalPlane mirror_plane_across(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, int axis,
+                                  const std::string& what) {
+  Eigen::MatrixXd P(V.rows(), 3);
+  P.col(0) = V.col(axis);
+  P.col(1) = V.col((axis + 1) % 3);
+  P.col(2) = V.col((axis + 2) % 3);
+  SagittalPlaneOptions o;
+  o.samples = 1000;
+  o.scan_samples = 200;
+  return sagittal_plane(P, F, o, what);
+}
+
 // Bounding box of the vertices some face uses.
 void referenced_bounds(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, Eigen::Vector3d& lo,
                        Eigen::Vector3d& hi, const std::string& what) {
@@ -160,6 +183,8 @@ void to_json(nlohmann::json& j, const CanonicalFrame& f) {
        {"scale_source", f.scale_source},
        {"up_scores", f.up_scores},
        {"up_margin", f.up_margin},
+       {"mirror_asymmetry", f.mirror_asymmetry},
+       {"mirror_far_share", f.mirror_far_share},
        {"convention",
         "canonical = scale * rotation * cad + translation; canonical frame: x width, y height (ground at +y, "
         "roof at -y), z length (front at +z), metres, bounding box centred"}};
@@ -182,6 +207,8 @@ void from_json(const nlohmann::json& j, CanonicalFrame& f) {
     f.scale_source = j.at("scale_source").get<std::string>();
     f.up_scores = j.at("up_scores").get<std::array<double, 4>>();
     f.up_margin = j.at("up_margin").get<double>();
+    if (j.contains("mirror_asymmetry")) f.mirror_asymmetry = j.at("mirror_asymmetry").get<std::array<double, 3>>();
+    if (j.contains("mirror_far_share")) f.mirror_far_share = j.at("mirror_far_share").get<std::array<double, 3>>();
   } catch (const nlohmann::json::exception& e) {
     throw Error(std::string("bad canonical frame record: ") + e.what());
   }
@@ -235,9 +262,10 @@ CanonicalFrame canonical_frame(const Eigen::MatrixXd& V, const Eigen::MatrixXi& 
     R.row(2) = z.transpose();
     return R;
   };
-  if (!up) {
+  const bool up_stated = up.has_value();
+  auto find_up = [&] {
     const UpDetection d = detect_up(V, F, length_axis, what);
-    up = d.up;
+    AxisDirection u = d.up;
     f.up_source = "detected";
     f.up_scores = d.scores;
     f.up_margin = d.margin;
@@ -247,7 +275,43 @@ CanonicalFrame canonical_frame(const Eigen::MatrixXd& V, const Eigen::MatrixXi& 
       f.up_source = "ambiguous";
       double best = -INFINITY;
       for (const AxisDirection& c : d.candidates)
-        if (rotation(c).trace() > best) best = rotation(c).trace(), up = c;
+        if (rotation(c).trace() > best) best = rotation(c).trace(), u = c;
+    }
+    return u;
+  };
+  if (!up) up = find_up();
+  if (f.length_source == "detected") {
+    // Of the two horizontal axes the width is the one the CAD is mirror-symmetric across (an aircraft's
+    // wingspan can be its longest extent, its symmetry is still across the span); where both or neither
+    // are, the longest extent stays the length.
+    const int a = up->axis == 0 ? 1 : 0, b = 3 - up->axis - a;
+    bool symmetric[3] = {false, false, false};
+    for (int k : {a, b}) {
+      const SagittalPlane p = mirror_plane_across(V, F, k, what);
+      f.mirror_asymmetry[k] = p.asymmetry;
+      f.mirror_far_share[k] = p.far_share;
+      symmetric[k] = p.asymmetry <= kSymmetricAsymmetry && p.far_share <= kSymmetricFarShare;
+    }
+    if (symmetric[a] != symmetric[b]) {
+      const int by_symmetry = symmetric[a] ? b : a;
+      if (by_symmetry != length_axis && extent[by_symmetry] > 0) {
+        length_axis = by_symmetry;
+        front = AxisDirection{length_axis, 1};
+        f.length_source = "symmetry";
+        // The up detection looks for the wheels along the length axis: asked again with the new one, its
+        // answer is taken where it is on the same axis; otherwise the up found first stays (its axis is the
+        // only one left that is neither the width nor the length; a shape without wheels, such as an
+        // aircraft, gives the detection little to go on either way).
+        if (!up_stated) {
+          const CanonicalFrame first = f;
+          const AxisDirection first_up = *up;
+          up = find_up();
+          if (up->axis != first_up.axis) {
+            f.up_source = first.up_source, f.up_scores = first.up_scores, f.up_margin = first.up_margin;
+            up = first_up;
+          }
+        }
+      }
     }
   }
   f.up = up->str();
@@ -280,6 +344,8 @@ void apply_frame(const CanonicalFrame& f, const Eigen::MatrixXd& V, Eigen::Matri
 }
 
 std::string describe(const CanonicalFrame& f) {
+  Eigen::Index width_axis = 0;
+  f.rotation.row(0).cwiseAbs().maxCoeff(&width_axis);
   std::string s = "up " + f.up + " (" + f.up_source;
   if (f.up_source == "detected") s += ", margin " + format_double(f.up_margin);
   if (f.up_source == "ambiguous")
@@ -289,7 +355,12 @@ std::string describe(const CanonicalFrame& f) {
        (f.front_source == "assumed" ? std::string("assumed: front/back is ambiguous, the CAD's + length "
                                                   "direction kept")
                                     : f.front_source) +
-       "), length axis " + f.front.substr(1) + " (" + f.length_source + "), scale " + format_double(f.scale) +
+       "), length axis " + f.front.substr(1) + " (" +
+       (f.length_source == "symmetry"
+            ? std::string("detected: the CAD is mirror-symmetric across ") + kAxisNames[width_axis] +
+                  ", which is not its longest extent"
+            : f.length_source) +
+       "), scale " + format_double(f.scale) +
        " (" +
        (f.scale_source == "assumed" ? std::string("assumed metres")
         : f.unit == "length"        ? std::string("--length")

@@ -17,8 +17,13 @@
 //    the rotation nearest the identity, i.e. the CAD's own axes as far as the length axis allows;
 //  - front: stated with --front, else the CAD's positive direction along its length axis is kept (a CAD
 //    set's front/back cannot be told from geometry reliably: the record says "assumed");
-//  - length axis: the --front axis when stated, else the longest bounding-box extent among the axes that
-//    are not up;
+//  - length axis: the --front axis when stated; else, of the two axes that are not up, the one the CAD is
+//    not mirror-symmetric across when it is mirror-symmetric across the other (the width: a vehicle is its
+//    own mirror image left to right, not front to back; an aircraft's wingspan may be its longest
+//    extent), measured about each axis's best plane (mesh/sagittal_plane.h: robust mirror distance at most
+//    0.0025 × the size and at most 10 % of the surface without a mirror image within 1 % of the size);
+//    where both or neither are, or where the up detection asked again with that length axis finds
+//    another up axis, the longest bounding-box extent among the axes that are not up;
 //  - scale: --unit (m, cm, mm, in, ft) or --length L (the length extent becomes L metres), else the CAD is
 //    taken to be in metres ("assumed").
 #include <array>
@@ -89,16 +94,22 @@ struct CanonicalFrame {
   std::string up = "-y", front = "+z";   // the CAD's own up and front directions
   std::string up_source = "stated";      // "stated", "detected" or "ambiguous" (see above)
   std::string front_source = "stated";   // "stated" or "assumed" (the CAD's + length direction kept)
-  std::string length_source = "stated";  // "stated" (the --front axis) or "detected" (longest extent)
+  std::string length_source = "stated";  // "stated" (the --front axis), "detected" (longest extent) or
+                                         // "symmetry" (the mirror-symmetry rule, against the extent)
   std::string unit = "m";                // the unit applied, or "length" when --length set the scale
   std::string scale_source = "assumed";  // "stated" (--unit or --length) or "assumed" (metres)
   std::array<double, 4> up_scores{};     // detect_up's scores when up was detected, else zeros
   double up_margin = 0;                  // detect_up's margin when up was detected
+  // The mirror-symmetry rule's figures (SagittalPlane::asymmetry and far_share about the best plane
+  // across each CAD axis) for the two horizontal axes when the length axis was not stated; −1 elsewhere.
+  std::array<double, 3> mirror_asymmetry{-1, -1, -1};
+  std::array<double, 3> mirror_far_share{-1, -1, -1};
   bool identity_rotation() const { return rotation == Eigen::Matrix3d::Identity(); }
 };
 
 // The record's JSON form (keys: the field names, and "convention", the formula in words). from_json throws
-// shape::Error on a missing or malformed field, or a rotation that is not orthonormal.
+// shape::Error on a missing or malformed field, or a rotation that is not orthonormal; mirror_asymmetry and
+// mirror_far_share may be absent (records written before 0.7), read as −1.
 void to_json(nlohmann::json& j, const CanonicalFrame& frame);
 void from_json(const nlohmann::json& j, CanonicalFrame& frame);
 // from_json, its error naming `what` (the file).
