@@ -118,6 +118,7 @@ TEST(DeformToTemplate, CompletenessTermBringsTheMeshCloserToTheCad) {
   shape::DeformOptions o;
   o.views = 16;
   o.stages = {{32, 1e-4, 80}, {64, 2.5e-5, 70}};
+  o.thin_stages.clear();  // a short test schedule: no 256²/512² thin stages
   o.surface_views = 24;  // the outer surface of a box needs few views
   o.surface_resolution = 256;
   const Eigen::MatrixXd cad_samples = shape::sample_surface(V, F, 4000, 9).points;
@@ -293,6 +294,7 @@ TEST(DeformToTemplate, RejectsBadCompletenessOptions) {
   shape::load_template("", T, TF);
   shape::DeformOptions o;
   o.stages = {{16, 1e-3, 1}};
+  o.thin_stages.clear();  // a short test schedule: no 256²/512² thin stages
   o.completeness_weight = -1;
   EXPECT_THROW(shape::validate_deform_options(o), shape::Error);
   o.completeness_weight = NAN;

@@ -43,6 +43,7 @@ shape::DeformOptions short_options() {
   shape::DeformOptions o;
   o.views = 16;
   o.stages = {{32, 1e-4, 80}, {64, 2.5e-5, 70}};
+  o.thin_stages.clear();  // the tests that want them set them (a 512² stage is slow)
   return o;
 }
 
@@ -627,6 +628,55 @@ TEST(DeformToTemplate, RepeatsStagesOnlyWhileFarFromConverged) {
   EXPECT_EQ(a.V, b.V);
   o.repeat_below_iou = 1.5;
   EXPECT_THROW(shape::deform_to_template(B, BF, T, TF, o), shape::Error);
+}
+
+TEST(DeformToTemplate, ThinStagesRunOnlyOnThinParts) {
+  Eigen::MatrixXd T;
+  Eigen::MatrixXi TF;
+  shape::load_template("", T, TF);
+  auto o = short_options();
+  o.stages = {{32, 1e-4, 40}};
+  o.surface_views = 24;
+  o.surface_resolution = 128;
+  o.repeat_below_iou = 0.95;
+  o.max_stage_repeats = 0;
+  const auto air = shape::make_thin_part_shapes()[0];
+  const auto r = shape::deform_to_template(air.V, air.F, T, TF, o);
+  ASSERT_TRUE(r.thin_parts);
+  // The aircraft runs the thin stages after the schedule, once each, measured as the schedule's are.
+  auto thin = o;
+  thin.thin_stages = {{64, 2.5e-5, 20}, {48, 5e-5, 10}};
+  const auto t = shape::deform_to_template(air.V, air.F, T, TF, thin);
+  EXPECT_EQ(t.stage_steps, (std::vector<int>{40, 20, 10}));
+  EXPECT_EQ(t.stage_iou.size(), 3u);
+  EXPECT_EQ(t.stage_iou.front(), r.stage_iou.front());
+  EXPECT_EQ(t.iterations - t.repair_steps, 70);
+  EXPECT_GT((t.V - r.V).cwiseAbs().maxCoeff(), 1e-6);
+  // Their own views replace the schedule's: a different result again, still finite and scored on them.
+  thin.thin_views = 16;
+  const auto v = shape::deform_to_template(air.V, air.F, T, TF, thin);
+  EXPECT_EQ(v.stage_steps, t.stage_steps);
+  EXPECT_EQ(v.stage_iou.front(), t.stage_iou.front());
+  EXPECT_GT((v.V - t.V).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_TRUE(v.V.allFinite());
+  EXPECT_GT(v.train_iou, 0.3);
+  // A box never ends a round below the bar: neither the thin stages nor their views change anything.
+  Eigen::MatrixXd B;
+  Eigen::MatrixXi BF;
+  box({0.9, 0.6, 2.0}, B, BF);
+  o.repeat_below_iou = 0.5;
+  thin.repeat_below_iou = 0.5;
+  const auto a = shape::deform_to_template(B, BF, T, TF, o);
+  ASSERT_FALSE(a.thin_parts);
+  const auto b = shape::deform_to_template(B, BF, T, TF, thin);
+  EXPECT_EQ(b.V, a.V);
+  EXPECT_EQ(b.stage_steps, a.stage_steps);
+  // Out of range: refused naming the option.
+  thin.thin_stages = {{2, 1e-4, 10}};
+  EXPECT_THROW(shape::deform_to_template(B, BF, T, TF, thin), shape::Error);
+  thin.thin_stages = {{64, 1e-4, 10}};
+  thin.thin_viewing_angle_deg = 90;
+  EXPECT_THROW(shape::deform_to_template(B, BF, T, TF, thin), shape::Error);
 }
 
 TEST(Untangle, RemovesAPushedThroughVertexAndLeavesTheRestAlone) {

@@ -274,6 +274,7 @@ void expect_every_leaf_changes_the_key(const T& base, const std::function<std::s
 TEST(Records, EveryOptionChangesTheConversionKey) {
   shape::DeformOptions deform;
   deform.camera_angles = {Eigen::Vector3d(2.732, 30, 15)};  // an empty list would have no leaf
+  deform.thin_stages = {{512, 2.5e-7, 50}};                   // nor would an empty stage list
   const shape::PrepareOptions prepare;
   ASSERT_GE(json(deform).flatten().size(), 25u);
   expect_every_leaf_changes_the_key<shape::DeformOptions>(deform, [&](const shape::DeformOptions& o) {

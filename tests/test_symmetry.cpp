@@ -297,6 +297,7 @@ TEST(DeformToTemplate, SymmetricConversionIsExactlyMirrorSymmetric) {
   o.views = 16;
   o.views_per_iteration = 8;
   o.stages = {{32, 1e-4, 40}, {64, 2.5e-5, 30}};
+  o.thin_stages.clear();  // a short test schedule: no 256²/512² thin stages
   o.surface_views = 24;
   o.surface_resolution = 128;
   for (int grid : {15, 4}) {
@@ -345,6 +346,7 @@ TEST(DeformToTemplate, SymmetricConversionIsExactlyMirrorSymmetric) {
   }
   o.symmetry = false;
   o.stages = {{32, 1e-4, 2}};
+  o.thin_stages.clear();  // a short test schedule: no 256²/512² thin stages
   EXPECT_NO_THROW(shape::deform_to_template(B, BF, T, TF, o));
 }
 

@@ -36,14 +36,15 @@ namespace {
 
 struct Options {
   std::vector<std::string> cad;
-  std::string out, templ, schedule = "default", init, cameras, init_mesh, mirror_plane = "search";
+  std::string out, templ, schedule = "default", init, cameras, init_mesh, mirror_plane = "search", thin_stages;
   int views = 0, res = 0, iters = 0, threads = 2, views_per_iteration = -1, surface_views = 0,
       surface_res = 0, plateau_window = -1, surface_query_interval = 0, orientation_repair_rounds = -1,
       max_stage_repeats = -1, untangle_rounds = -1, completeness_samples = 0, completeness_stages = 0,
-      completeness_query_interval = 0;
+      completeness_query_interval = 0, thin_views = -1;
   double surface_weight = -1, repeat_below_iou = -1, plateau_min_gain = -1, orientation_weight = -1,
          repeat_min_gain = -1, laplacian_weight = -1, flatten_weight = -1, thin_laplacian_weight = -1,
-         thin_flatten_weight = -1, completeness_weight = -1;
+         thin_flatten_weight = -1, completeness_weight = -1, thin_camera_distance = 0,
+         thin_viewing_angle = 0;
   unsigned seed = 0;
   bool reference = false, no_symmetry = false, full_surface_queries = false;
   shape::PrepareOptions prepare;
@@ -66,6 +67,16 @@ shape::DeformOptions make_options(const Options& o) {
   if (o.thin_laplacian_weight >= 0) d.thin_laplacian_weight = o.thin_laplacian_weight;
   if (o.thin_flatten_weight >= 0) d.thin_flatten_weight = o.thin_flatten_weight;
   if (o.untangle_rounds >= 0) d.untangle_rounds = o.untangle_rounds;
+  if (o.thin_views >= 0) d.thin_views = o.thin_views;
+  if (o.thin_camera_distance > 0) d.thin_camera_distance = o.thin_camera_distance;
+  if (o.thin_viewing_angle > 0) d.thin_viewing_angle_deg = o.thin_viewing_angle;
+  if (o.thin_stages == "none")
+    d.thin_stages.clear();
+  else if (!o.thin_stages.empty()) {
+    if (o.thin_stages.find(':') == std::string::npos)
+      throw shape::Error("--thin-stages '" + o.thin_stages + "': expected none or RES:SIGMA:ITERS[,...]");
+    d.thin_stages = shape::deform_preset(o.thin_stages).stages;
+  }
   if (o.surface_views > 0) d.surface_views = o.surface_views;
   if (o.surface_res > 0) d.surface_resolution = o.surface_res;
   if (o.full_surface_queries) d.surface_half_queries = false;
@@ -213,6 +224,18 @@ shapekit::Command cmd(
       app.add_option("--thin-flatten-weight", o->thin_flatten_weight,
                      "flatten weight once a stage ends below --repeat-below-iou (thin parts; default 0.0001)")
           ->check(shapekit::finite_range(0.0, 1e6));
+      app.add_option("--thin-stages", o->thin_stages,
+                     "stages RES:SIGMA:ITERS[,...] run after the schedule once a stage ends below "
+                     "--repeat-below-iou (thin parts), or none");
+      app.add_option("--thin-views", o->thin_views,
+                     "training views of the --thin-stages (0: the schedule's views go on)")
+          ->check(shapekit::int_range(0, 100000));
+      app.add_option("--thin-camera-distance", o->thin_camera_distance,
+                     "distance of the --thin-views (the CAD's longest extent 1; default 1.6)")
+          ->check(shapekit::finite_range(0.01, 1e6));
+      app.add_option("--thin-viewing-angle", o->thin_viewing_angle,
+                     "half field of view of the --thin-views in degrees (default 30)")
+          ->check(shapekit::finite_range(0.01, 89.99));
       app.add_option("--untangle-rounds", o->untangle_rounds,
                      "rounds of local smoothing removing flipped faces and self-intersections left after the "
                      "orientation repair (0: none, the default; costs IoU on thin parts, docs/conversion.md)")

@@ -120,6 +120,12 @@ void DeformObjective::set_mirror_partners(std::vector<int> partner) {
   targets_.clear();
 }
 
+void DeformObjective::set_cameras(std::vector<Camera> cameras, std::vector<int> partner) {
+  if (cameras.empty()) throw Error("deform objective: need at least one camera");
+  cameras_ = std::move(cameras);
+  set_mirror_partners(std::move(partner));
+}
+
 void DeformObjective::set_surface_mirror(Eigen::VectorXi vertex_mirror) {
   if (vertex_mirror.size() != 0 && vertex_mirror.size() != n_)
     throw Error("deform objective: a vertex mirror map of " + std::to_string(vertex_mirror.size()) +

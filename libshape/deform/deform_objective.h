@@ -82,6 +82,11 @@ class DeformObjective {
   void set_completeness_mirror(bool on);
   void set_completeness_query_interval(int interval);
 
+  // Replaces the training views (≥ 1) and their mirror pairing (as set_mirror_partners; empty: none), e.g.
+  // for the thin-part stages; takes effect at the next set_stage(). Throws shape::Error when cameras is
+  // empty, or as set_mirror_partners does.
+  void set_cameras(std::vector<Camera> cameras, std::vector<int> partner);
+
   const std::vector<Camera>& cameras() const { return cameras_; }
   // The current stage's target silhouette of view v (resolution², row-major, 1 inside).
   const std::vector<double>& target(int v) const { return targets_.at(v); }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <vector>
 
 #include "libshape/core/error.h"
 
@@ -24,7 +25,9 @@ DeformOptions named_preset(const std::string& text) {
     o.repeat_below_iou = 0.0;  // a smoke run's cost stays fixed
     return o;
   }
+  // Stages given one by one are the whole schedule: no thin stages unless asked for (--thin-stages).
   o.stages.clear();
+  o.thin_stages.clear();
   std::stringstream list(text);
   std::string item;
   while (std::getline(list, item, ',')) {
@@ -63,7 +66,11 @@ DeformOptions rescale_schedule(const DeformOptions& options, int final_resolutio
   if (d.stages.empty()) throw Error("schedule has no stage to rescale");
   if (final_resolution > 0) {
     const double f = static_cast<double>(final_resolution) / d.stages.back().resolution;
-    for (auto& s : d.stages) {
+    std::vector<DeformStage*> all;
+    for (auto& s : d.stages) all.push_back(&s);
+    for (auto& s : d.thin_stages) all.push_back(&s);
+    for (DeformStage* stage : all) {
+      DeformStage& s = *stage;
       const long r = std::max(4L, std::lround(s.resolution * f));
       if (r > 4096)
         throw Error("final resolution " + std::to_string(final_resolution) + ": a stage would render at " +
@@ -83,6 +90,10 @@ DeformOptions rescale_schedule(const DeformOptions& options, int final_resolutio
       d.stages[i].iterations = std::min(steps, left);
       left -= d.stages[i].iterations;
     }
+    // The thin stages keep their proportion to the schedule.
+    for (auto& s : d.thin_stages)
+      s.iterations = total > 0 ? static_cast<int>(std::lround(s.iterations * static_cast<double>(total_iterations) / total))
+                               : s.iterations;
   }
   return d;
 }

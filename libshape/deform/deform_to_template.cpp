@@ -101,7 +101,9 @@ void validate_deform_options(const DeformOptions& o) {
     if (!a.allFinite() || !(a.x() > 0))
       throw Error("deform: a camera angle is not finite or its distance ≤ 0");
   if (o.stages.empty()) throw Error("deform: the schedule has no stage");
-  for (const auto& s : o.stages)
+  std::vector<DeformStage> all_stages = o.stages;
+  all_stages.insert(all_stages.end(), o.thin_stages.begin(), o.thin_stages.end());
+  for (const auto& s : all_stages)
     if (s.resolution < 4 || s.resolution > 4096 || !(s.sigma > 0) || s.iterations < 0)
       throw Error("deform: bad stage (resolution " + std::to_string(s.resolution) + ", sigma " +
                   std::to_string(s.sigma) + ", iterations " + std::to_string(s.iterations) + ")");
@@ -112,6 +114,10 @@ void validate_deform_options(const DeformOptions& o) {
     if (!(w >= 0) || !std::isfinite(w)) throw Error("deform: loss weights must be finite and ≥ 0");
   if (!(o.camera_distance > 0) || !std::isfinite(o.camera_distance))
     throw Error("deform: camera_distance must be positive and finite");
+  if (o.thin_views < 0 || !(o.thin_camera_distance > 0) || !std::isfinite(o.thin_camera_distance) ||
+      !(o.thin_viewing_angle_deg > 0 && o.thin_viewing_angle_deg < 90))
+    throw Error("deform: thin_views must be ≥ 0, thin_camera_distance positive and finite, "
+                "thin_viewing_angle_deg in (0, 90)");
   if (!(o.viewing_angle_deg > 0 && o.viewing_angle_deg < 90))
     throw Error("deform: viewing_angle_deg must be in (0, 90)");
   if (!std::isfinite(o.view_phase)) throw Error("deform: view_phase must be finite");
@@ -228,17 +234,23 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
     cameras = mirror_paired_sphere_cameras(o.views, o.camera_distance, o.viewing_angle_deg, o.view_phase);
   else
     cameras = sphere_cameras(o.views, o.camera_distance, o.viewing_angle_deg, o.view_phase);
-  // The views rendered: all, or one of each mirror pair (the smaller index) and every unpaired view.
+  // The views rendered: all, or one of each mirror pair (the smaller index) and every unpaired view; and
+  // the views per step among them.
   std::vector<int> rendered;
   std::vector<int> partner;
-  if (o.symmetry) partner = mirror_camera_partners(cameras);
-  for (int v = 0; v < static_cast<int>(cameras.size()); ++v)
-    if (partner.empty() || partner[v] < 0 || partner[v] >= v) rendered.push_back(v);
-  const int per_step =
-      o.views_per_iteration == 0
-          ? 0
-          : std::max(1, static_cast<int>(std::lround(static_cast<double>(o.views_per_iteration) *
-                                                     rendered.size() / cameras.size())));
+  int per_step = 0;
+  const auto pair_views = [&](const std::vector<Camera>& cams) {
+    rendered.clear();
+    partner.clear();
+    if (o.symmetry) partner = mirror_camera_partners(cams);
+    for (int v = 0; v < static_cast<int>(cams.size()); ++v)
+      if (partner.empty() || partner[v] < 0 || partner[v] >= v) rendered.push_back(v);
+    per_step = o.views_per_iteration == 0
+                   ? 0
+                   : std::max(1, static_cast<int>(std::lround(static_cast<double>(o.views_per_iteration) *
+                                                              rendered.size() / cams.size())));
+  };
+  pair_views(cameras);
   DeformObjective objective(
       cadN, cadF, templV, templF, std::move(cameras),
       DeformObjectiveWeights{o.laplacian_weight, o.flatten_weight, o.surface_weight, o.surface_epsilon,
@@ -273,11 +285,9 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
     }
     return std::accumulate(iou.begin(), iou.end(), 0.0) / static_cast<double>(cams.size());
   };
-  for (size_t s = 0; s < o.stages.size(); ++s) {
-    const DeformStage& stage = o.stages[s];
+  // One stage and its repeats (repeats only where `may_repeat`; the thin-part stages do not repeat).
+  const auto run_stage = [&](const DeformStage& stage, bool may_repeat) {
     objective.set_stage(stage.resolution, stage.sigma, o.cull_eps);
-    if (completeness && s + o.completeness_stages >= o.stages.size())
-      objective.set_completeness_weight(o.completeness_weight);
     for (int round = 0;; ++round) {
       std::vector<double> step_loss;
       for (int it = 0; it < stage.iterations; ++it) {
@@ -306,9 +316,30 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
         objective.set_regularizer_weights(o.thin_laplacian_weight, o.thin_flatten_weight);
       }
       const bool gaining = round == 0 || iou - r.stage_iou[r.stage_iou.size() - 2] >= o.repeat_min_gain;
-      if (iou >= o.repeat_below_iou || !gaining || round >= o.max_stage_repeats) break;
+      if (!may_repeat || iou >= o.repeat_below_iou || !gaining || round >= o.max_stage_repeats) break;
     }
+  };
+  int last_resolution = o.stages.empty() ? 0 : o.stages.back().resolution;
+  for (size_t s = 0; s < o.stages.size(); ++s) {
+    if (completeness && s + o.completeness_stages >= o.stages.size())
+      objective.set_completeness_weight(o.completeness_weight);
+    run_stage(o.stages[s], true);
   }
+  if (r.thin_parts && !o.thin_stages.empty() && o.thin_views > 0) {
+    // The thin stages' own views (closer, wider: nearer the evaluation's), the sampler restarted on them.
+    std::vector<Camera> thin = o.symmetry ? mirror_paired_sphere_cameras(o.thin_views, o.thin_camera_distance,
+                                                                         o.thin_viewing_angle_deg, o.view_phase)
+                                          : sphere_cameras(o.thin_views, o.thin_camera_distance,
+                                                           o.thin_viewing_angle_deg, o.view_phase);
+    pair_views(thin);
+    objective.set_cameras(std::move(thin), partner);
+    sampler = ViewSampler(static_cast<int>(rendered.size()), per_step, o.seed);
+  }
+  if (r.thin_parts)
+    for (const DeformStage& stage : o.thin_stages) {
+      run_stage(stage, false);
+      last_resolution = stage.resolution;
+    }
   par.forward(displace, centre, V);
   r.flipped_before_repair = count_flipped_faces(templV, V, templF);
   if (r.flipped_before_repair > 0 && o.orientation_repair_rounds > 0 && o.orientation_repair_steps > 0 &&
@@ -345,7 +376,7 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
   r.total_loss = loss.total;
   if (!V.allFinite()) throw Error("deform: optimization produced non-finite vertices");
 
-  const int res = o.stages.back().resolution;
+  const int res = last_resolution;
   const std::vector<Camera>& cams = objective.cameras();
   std::vector<double> iou(cams.size());
   const bool nested = omp_in_parallel() != 0;

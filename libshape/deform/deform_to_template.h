@@ -145,6 +145,20 @@ struct DeformOptions {
   // (self-intersections) (docs/conversion.md, "Thin parts").
   double thin_laplacian_weight = 0.1;
   double thin_flatten_weight = 0.0001;
+  // Thin parts: stages run after the schedule's (before the orientation repair) only when a stage round
+  // ended below repeat_below_iou, each once (no repeat), the training IoU measured after each as after
+  // the schedule's; empty: none. 100 more steps at 256² and 100 at 512² (σ scaled by the pixel area),
+  // measured best of those tried on the thin-part shapes and the public aircraft (+0.005 to +0.013 IoU at
+  // +19–69 % CPU, no self-intersection added; docs/conversion.md, "Thin parts", third round). Cars never
+  // run them.
+  std::vector<DeformStage> thin_stages = {{256, 1e-6, 100}, {512, 2.5e-7, 100}};
+  // The thin stages' training views when thin_views > 0: (mirror-paired) sphere cameras as the `views`
+  // ones, at this distance and half field of view (normalized units, the CAD's longest extent 1); 0: the
+  // schedule's views go on. The evaluation's views (eval/evaluate_conversion.h) are closer and wider than
+  // the training ones: 2.2 half-diagonals at 30°, about 1.6 at 30° in these units for a flat shape.
+  int thin_views = 0;
+  double thin_camera_distance = 1.6;
+  double thin_viewing_angle_deg = 30.0;
   // Defects the orientation repair leaves (faces still flipped, self-intersecting face pairs) removed by
   // local smoothing (deform/untangle.h) for at most this many rounds; 0: not done. A mesh without a
   // defect is left as it is.
@@ -221,7 +235,8 @@ struct DeformResult {
 // (0, 90), view_phase not finite, cull_eps outside [0, 0.5), the 3D term on with ε not > 0, surface_views
 // < 1, surface_resolution outside [4, 4096] or surface_query_interval < 1, the completeness term on with
 // completeness_samples, completeness_stages or completeness_query_interval < 1, plateau_window < 0, plateau_min_gain negative or not finite,
-// stage_end_lr outside (0, 1], a camera angle not finite or at distance ≤ 0, repeat_below_iou outside
+// stage_end_lr outside (0, 1], a thin stage out of range as a stage, thin_views < 0, thin_camera_distance not
+// positive and finite, thin_viewing_angle_deg outside (0, 90), a camera angle not finite or at distance ≤ 0, repeat_below_iou outside
 // [0, 1], repeat_min_gain negative or not finite, max_stage_repeats < 0, a thin-part weight negative or not
 // finite, untangle_rounds < 0, init_fill outside (0, 1), or the
 // shrink wrap on with iterations < 0, step outside (0, 1] or relax outside [0, 1], orientation_margin

@@ -21,27 +21,15 @@ constexpr const char* kAxisNames = "xyz";
 constexpr double kAmbiguousMargin = 0.05;
 
 // The mirror-symmetry rule of the length axis: a horizontal axis counts as one the CAD is mirror-symmetric
-// across when, about the best plane across it, the robust mirror distance is at most this share of the
-// model's size and at most this share of the surface has no mirror image within 1 % of the size. Measured
-// (docs/conversion.md, "Canonical frame and units"): across the width of the 79 ApolloCar3D cars at most
-// 0.0012 / 4.2 %, across their length at least 0.0052 / 26 %; the procedural aircraft 0 across its span,
-// 0.0037 / 20 % across its fuselage.
+// across when, about the best of 21 planes perpendicular to it over the box centre ± 15 % of the extent
+// (mesh/sagittal_plane.h, mirror_planes_across, kSymmetrySamples samples), the robust mirror distance is at most kSymmetricAsymmetry
+// × the model's size and at most kSymmetricFarShare of the surface has no mirror image within 1 % of the
+// size. Measured (docs/conversion.md, "Canonical frame and units"): across the width of the 79 ApolloCar3D
+// cars at most 0.0016 / 4.8 %, across their length at least 0.0041 / 23 %; the procedural aircraft 0 / 0
+// across its span, 0.0089 / 32 % across its fuselage.
 constexpr double kSymmetricAsymmetry = 0.0025;
 constexpr double kSymmetricFarShare = 0.1;
-
-// Fewer samples than the sagittal plane's own search: the rule only has to tell a mirror image (a few
-// millimetres) from none (centimetres), and it runs on every model whose front is not stated.
-SagittalPlane mirror_plane_across(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, int axis,
-                                  const std::string& what) {
-  Eigen::MatrixXd P(V.rows(), 3);
-  P.col(0) = V.col(axis);
-  P.col(1) = V.col((axis + 1) % 3);
-  P.col(2) = V.col((axis + 2) % 3);
-  SagittalPlaneOptions o;
-  o.samples = 1000;
-  o.scan_samples = 200;
-  return sagittal_plane(P, F, o, what);
-}
+constexpr int kSymmetrySamples = 500;
 
 // Bounding box of the vertices some face uses.
 void referenced_bounds(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, Eigen::Vector3d& lo,
@@ -285,12 +273,21 @@ CanonicalFrame canonical_frame(const Eigen::MatrixXd& V, const Eigen::MatrixXi& 
     // wingspan can be its longest extent, its symmetry is still across the span); where both or neither
     // are, the longest extent stays the length.
     const int a = up->axis == 0 ? 1 : 0, b = 3 - up->axis - a;
+    std::array<bool, 3> horizontal{};
+    horizontal[a] = horizontal[b] = true;
+    // Fewer samples and a coarser scan than the sagittal plane's search: the rule only has to tell a
+    // mirror image (millimetres) from none (centimetres), and it runs on every model whose front is not
+    // stated.
+    SagittalPlaneOptions so;
+    so.samples = kSymmetrySamples;
+    so.scan_samples = kSymmetrySamples / 5;
+    so.scan_steps = 21;
+    const std::array<SagittalPlane, 3> planes = mirror_planes_across(V, F, horizontal, so, what);
     bool symmetric[3] = {false, false, false};
     for (int k : {a, b}) {
-      const SagittalPlane p = mirror_plane_across(V, F, k, what);
-      f.mirror_asymmetry[k] = p.asymmetry;
-      f.mirror_far_share[k] = p.far_share;
-      symmetric[k] = p.asymmetry <= kSymmetricAsymmetry && p.far_share <= kSymmetricFarShare;
+      f.mirror_asymmetry[k] = planes[k].asymmetry;
+      f.mirror_far_share[k] = planes[k].far_share;
+      symmetric[k] = planes[k].asymmetry <= kSymmetricAsymmetry && planes[k].far_share <= kSymmetricFarShare;
     }
     if (symmetric[a] != symmetric[b]) {
       const int by_symmetry = symmetric[a] ? b : a;
@@ -358,7 +355,7 @@ std::string describe(const CanonicalFrame& f) {
        "), length axis " + f.front.substr(1) + " (" +
        (f.length_source == "symmetry"
             ? std::string("detected: the CAD is mirror-symmetric across ") + kAxisNames[width_axis] +
-                  ", which is not its longest extent"
+                  ", which the longest-extent rule took for the length"
             : f.length_source) +
        "), scale " + format_double(f.scale) +
        " (" +

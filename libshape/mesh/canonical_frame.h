@@ -20,10 +20,12 @@
 //  - length axis: the --front axis when stated; else, of the two axes that are not up, the one the CAD is
 //    not mirror-symmetric across when it is mirror-symmetric across the other (the width: a vehicle is its
 //    own mirror image left to right, not front to back; an aircraft's wingspan may be its longest
-//    extent), measured about each axis's best plane (mesh/sagittal_plane.h: robust mirror distance at most
-//    0.0025 × the size and at most 10 % of the surface without a mirror image within 1 % of the size);
-//    where both or neither are, or where the up detection asked again with that length axis finds
-//    another up axis, the longest bounding-box extent among the axes that are not up;
+//    extent), measured about the best plane across each axis (mesh/sagittal_plane.h,
+//    mirror_planes_across: robust mirror distance at most 0.0025 × the size and at most 10 % of the surface
+//    without a mirror image within 1 % of the size; "symmetry" in the record where this overrides the
+//    extent); where both or neither are, the longest bounding-box extent among the axes that are not up.
+//    A detected up is detected again with the length axis the symmetry rule chose and kept as first found
+//    when the second answer is on another axis;
 //  - scale: --unit (m, cm, mm, in, ft) or --length L (the length extent becomes L metres), else the CAD is
 //    taken to be in metres ("assumed").
 #include <array>

@@ -1,6 +1,7 @@
 #include "libshape/mesh/sagittal_plane.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -61,14 +62,17 @@ class MirrorDistances {
   }
   Eigen::Vector3d lo() const { return lo_; }
   Eigen::Vector3d hi() const { return hi_; }
-  // The distances for the plane x = c of the first `count` samples (all when negative), in sample order.
-  const std::vector<double>& distances(double c, Eigen::Index count = -1) {
+  // The distances for the plane x = c (or the plane perpendicular to `axis` at c) of the first `count`
+  // samples (all when negative), in sample order; on the calling thread only unless `parallel` (a few
+  // hundred queries cost less than waking the threads).
+  const std::vector<double>& distances(double c, Eigen::Index count = -1, int axis = 0, bool parallel = true) {
     const Eigen::Index n = count < 0 ? P_.rows() : std::min(count, P_.rows());
     d_.resize(static_cast<size_t>(n));
     const bool nested = omp_in_parallel() != 0;
-#pragma omp parallel for schedule(static) if (!nested)
+#pragma omp parallel for schedule(static) if (!nested && parallel)
     for (Eigen::Index i = 0; i < n; ++i) {
-      const Eigen::Vector3d q(2 * c - P_(i, 0), P_(i, 1), P_(i, 2));
+      Eigen::Vector3d q = P_.row(i).transpose();
+      q[axis] = 2 * c - q[axis];
       const Eigen::Vector3d h = hint_.row(i);
       const Eigen::Vector3d p = tree_->closest_point(q, h);
       hint_.row(i) = p.transpose();
@@ -95,14 +99,14 @@ class MirrorDistances {
   std::vector<double> d_;
 };
 
-// The figures at plane c (asymmetry at the box centre filled by the caller).
-SagittalPlane measure(MirrorDistances& m, double c, const SagittalPlaneOptions& o) {
+// The figures at plane c across `axis` (asymmetry at the box centre filled by the caller).
+SagittalPlane measure(MirrorDistances& m, double c, const SagittalPlaneOptions& o, int axis = 0) {
   SagittalPlane p;
   p.offset = c;
-  p.box_center = 0.5 * (m.lo().x() + m.hi().x());
+  p.box_center = 0.5 * (m.lo()[axis] + m.hi()[axis]);
   p.size = (m.hi() - m.lo()).maxCoeff();
   p.far_threshold = o.far_threshold * p.size;
-  const std::vector<double>& d = m.distances(c);
+  const std::vector<double>& d = m.distances(c, -1, axis);
   p.distance = m.robust_mean(d);
   p.asymmetry = p.distance / p.size;
   const auto far = std::count_if(d.begin(), d.end(), [&](double x) { return x > p.far_threshold; });
@@ -120,6 +124,30 @@ SagittalPlane sagittal_plane_at(const Eigen::MatrixXd& V, const Eigen::MatrixXi&
   SagittalPlane p = measure(m, c, o);
   p.box_asymmetry = m.score(p.box_center) / p.size;
   return p;
+}
+
+std::array<SagittalPlane, 3> mirror_planes_across(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
+                                                  const std::array<bool, 3>& axes,
+                                                  const SagittalPlaneOptions& o, const std::string& what) {
+  check(V, F, o, what);
+  MirrorDistances m(V, F, o, what);
+  std::array<SagittalPlane, 3> out{};
+  for (int k = 0; k < 3; ++k) {
+    if (!axes[k]) continue;
+    const double box = 0.5 * (m.lo()[k] + m.hi()[k]), half = o.search * (m.hi()[k] - m.lo()[k]);
+    double best_c = box, best_score = INFINITY;
+    int best = 0;
+    const int n = half > 0 ? o.scan_steps : 1;
+    for (int i = 0; i < n; ++i) {
+      const double c = n == 1 ? box : box - half + 2 * half * i / (n - 1);
+      const double score = m.robust_mean(m.distances(c, o.scan_samples, k, false));
+      if (score < best_score) best_score = score, best_c = c, best = i;
+    }
+    out[k] = measure(m, best_c, o, k);
+    out[k].at_search_limit = n > 1 && (best == 0 || best == n - 1);
+    out[k].box_asymmetry = m.robust_mean(m.distances(box, -1, k)) / out[k].size;
+  }
+  return out;
 }
 
 SagittalPlane sagittal_plane(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,

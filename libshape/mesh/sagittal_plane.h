@@ -26,6 +26,7 @@
 //   asymmetry     = robust mean distance / size;
 //   far_share     = share of samples whose mirror image is farther than far_threshold × size from the
 //                   surface: the part of the surface that has no mirror partner (one-sided parts).
+#include <array>
 #include <cstdint>
 #include <string>
 
@@ -76,6 +77,17 @@ SagittalPlane sagittal_plane(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
 // bounding box's centre. Throws as sagittal_plane does, and when c is not finite.
 SagittalPlane sagittal_plane_at(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, double c,
                                 const SagittalPlaneOptions& options, const std::string& what);
+
+// The same figures across each CAD axis k with axes[k] set, about the best of `scan_steps` planes
+// perpendicular to it over the box centre ± `search` × the extent along k, scored on the first
+// `scan_samples` samples (no refinement; one tree and one sample set for all axes; offset the plane,
+// box_center the box's centre along k, box_asymmetry at it); the entries of the other axes are
+// default-constructed. For the canonical frame's choice of the width axis (mesh/canonical_frame.h),
+// before any axis is the width: a one-sided part that moves the box does not make the width look
+// asymmetric. Throws as sagittal_plane does.
+std::array<SagittalPlane, 3> mirror_planes_across(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
+                                                  const std::array<bool, 3>& axes,
+                                                  const SagittalPlaneOptions& options, const std::string& what);
 
 // What is reported to the user (the conversion's log): a far share above kNotableFarShare (more than 5 %
 // of the surface has no mirror image within far_threshold, e.g. a large one-sided part), or a plane more
