@@ -583,14 +583,20 @@ TEST(ThinPartShapes, AreThinDeterministicAndWellFormed) {
   EXPECT_GT(fill(shapes[2], 0, 90), 0.08) << "car, side";
 }
 
-TEST(DeformToTemplate, RepeatsStagesOnlyWhileFarFromConverged) {
-  Eigen::MatrixXd T;
-  Eigen::MatrixXi TF;
-  shape::load_template("", T, TF);
+// One 40-step stage at 32² and a coarse outer surface: the thin-part tests' options.
+shape::DeformOptions one_stage_options() {
   auto o = short_options();
   o.stages = {{32, 1e-4, 40}};
   o.surface_views = 24;
   o.surface_resolution = 128;
+  return o;
+}
+
+TEST(DeformToTemplate, RepeatsStagesOnlyWhileFarFromConverged) {
+  Eigen::MatrixXd T;
+  Eigen::MatrixXi TF;
+  shape::load_template("", T, TF);
+  auto o = one_stage_options();
   // The aircraft's wings are not carved out of the ellipsoid in 40 steps: the stage repeats, gaining.
   const auto air = shape::make_thin_part_shapes()[0];
   o.repeat_below_iou = 0.95;
@@ -634,10 +640,7 @@ TEST(DeformToTemplate, ThinStagesRunOnlyOnThinParts) {
   Eigen::MatrixXd T;
   Eigen::MatrixXi TF;
   shape::load_template("", T, TF);
-  auto o = short_options();
-  o.stages = {{32, 1e-4, 40}};
-  o.surface_views = 24;
-  o.surface_resolution = 128;
+  auto o = one_stage_options();
   o.repeat_below_iou = 0.95;
   o.max_stage_repeats = 0;
   const auto air = shape::make_thin_part_shapes()[0];
