@@ -6,7 +6,7 @@ project(shapekit_consumer LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
-find_package(shapekit 0.6 REQUIRED)
+find_package(shapekit 0.7 REQUIRED)
 
 add_executable(blend_bundle blend_bundle.cpp)
 target_link_libraries(blend_bundle PRIVATE shapekit::shape)
