@@ -155,18 +155,20 @@ PYBIND11_MODULE(_core, m) {
   });
 
   py::class_<shape::ShapeBasis>(m, "ShapeBasis")
-      .def(py::init([](const std::string& dir, double scale, const std::string& landmarks) {
-             shape::ShapeBasisOptions o;
-             o.scale = scale;
-             if (landmarks == "surface_point")
-               o.landmarks = shape::LandmarkKind::SurfacePoint;
-             else if (landmarks != "vertex")
-               throw shape::Error("landmarks must be 'vertex' or 'surface_point', got '" + landmarks + "'");
-             return shape::ShapeBasis::load(dir, o);
-           }),
-           py::arg("bundle"), py::arg("scale") = 1.0, py::arg("landmarks") = "vertex",
-           "Loads a shape bundle folder (GSNet's release: scale=1/0.35 for metres); landmarks='surface_point' "
-           "takes each landmark as its surface point (kpts_mapping/surface_points.json) instead of its vertex.")
+      .def(
+          py::init([](const std::string& dir, double scale, const std::string& landmarks) {
+            shape::ShapeBasisOptions o;
+            o.scale = scale;
+            if (landmarks == "surface_point")
+              o.landmarks = shape::LandmarkKind::SurfacePoint;
+            else if (landmarks != "vertex")
+              throw shape::Error("landmarks must be 'vertex' or 'surface_point', got '" + landmarks + "'");
+            return shape::ShapeBasis::load(dir, o);
+          }),
+          py::arg("bundle"), py::arg("scale") = 1.0, py::arg("landmarks") = "vertex",
+          "Loads a shape bundle folder (GSNet's release: scale=1/0.35 for metres); landmarks='surface_point' "
+          "takes each landmark as its surface point (kpts_mapping/surface_points.json) instead of its "
+          "vertex.")
       .def_property_readonly("landmark_kind",
                              [](const shape::ShapeBasis& b) {
                                return b.landmark_kind() == shape::LandmarkKind::SurfacePoint ? "surface_point"
@@ -174,7 +176,8 @@ PYBIND11_MODULE(_core, m) {
                              })
       .def_property_readonly(
           "landmark_map", [](const shape::ShapeBasis& b) { return Eigen::MatrixXd(b.landmark_map()); },
-          "(66, n) dense float64 L, landmarks = L @ V (a vertex row is one 1, a surface point's three weights)")
+          "(66, n) dense float64 L, landmarks = L @ V (a vertex row is one 1, a surface point's three "
+          "weights)")
       .def_property_readonly("num_clusters", &shape::ShapeBasis::num_clusters)
       .def_property_readonly("num_vertices", &shape::ShapeBasis::num_vertices)
       .def_property_readonly("num_components", &shape::ShapeBasis::num_components)

@@ -8,8 +8,8 @@
 #include <iostream>
 #include <random>
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
 #include "libshape/core/error.h"
@@ -120,7 +120,7 @@ TEST(DeformToTemplate, CompletenessTermBringsTheMeshCloserToTheCad) {
   o.views = 16;
   o.stages = {{32, 1e-4, 80}, {64, 2.5e-5, 70}};
   o.thin_stages.clear();  // a short test schedule: no 256²/512² thin stages
-  o.surface_views = 24;  // the outer surface of a box needs few views
+  o.surface_views = 24;   // the outer surface of a box needs few views
   o.surface_resolution = 256;
   const Eigen::MatrixXd cad_samples = shape::sample_surface(V, F, 4000, 9).points;
   double completeness[2];
@@ -233,8 +233,8 @@ TEST(SurfaceCompleteness, InsideWeightScalesTheSamplesInsideTheMesh) {
     t.set_query_interval(interval);
     Eigen::MatrixXd grad = Eigen::MatrixXd::Zero(n, 3);
     EXPECT_GT(t.accumulate(X, 2.0, &grad), 0.0);
-    const Eigen::MatrixXd fd = shape::test::central_differences(
-        X, [&](const Eigen::MatrixXd& Y) { return 2.0 * t.accumulate(Y); });
+    const Eigen::MatrixXd fd =
+        shape::test::central_differences(X, [&](const Eigen::MatrixXd& Y) { return 2.0 * t.accumulate(Y); });
     EXPECT_LT((grad - fd).norm() / fd.norm(), 1e-6) << "interval " << interval;
   }
   EXPECT_THROW(term.set_inside_weight(-0.1), shape::Error);

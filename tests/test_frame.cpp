@@ -173,8 +173,8 @@ TEST(CanonicalFrame, TheWidthIsTheAxisTheCADIsSymmetricAcross) {
       const shape::CanonicalFrame f = shape::canonical_frame(V, s.F, {}, s.name);
       // The composed map canonical ← CAD ← the shape's own frame: its length axis z becomes canonical z.
       const Eigen::Matrix3d M = turned ? Eigen::Matrix3d(f.rotation * yaw) : f.rotation;
-      EXPECT_NEAR(std::abs(M(2, 2)), 1.0, 1e-12) << s.name << (turned ? " turned" : "") << ": "
-                                                 << shape::describe(f);
+      EXPECT_NEAR(std::abs(M(2, 2)), 1.0, 1e-12)
+          << s.name << (turned ? " turned" : "") << ": " << shape::describe(f);
       EXPECT_NEAR(std::abs(M(1, 1)), 1.0, 1e-12) << s.name << ": " << shape::describe(f);
       // The aircraft's span and fuselage are both 4 m long: the extent rule takes the first axis, x, which
       // is the span in the shape's own frame (the symmetry rule corrects it) and the fuselage turned.
@@ -221,8 +221,10 @@ TEST(CanonicalFrame, ApolloCar3DKeepsTheIdentityRotation) {
     EXPECT_EQ(f.translation, Eigen::Vector3d::Zero()) << e.path();  // the origin the poses refer to
     if (f.up_margin < worst) worst = f.up_margin, worst_car = e.path().stem().string();
     EXPECT_EQ(f.length_source, "detected") << e.path();  // the symmetry rule agrees with the extent
-    width_asym = std::max(width_asym, f.mirror_asymmetry[0]), width_far = std::max(width_far, f.mirror_far_share[0]);
-    length_asym = std::min(length_asym, f.mirror_asymmetry[2]), length_far = std::min(length_far, f.mirror_far_share[2]);
+    width_asym = std::max(width_asym, f.mirror_asymmetry[0]),
+    width_far = std::max(width_far, f.mirror_far_share[0]);
+    length_asym = std::min(length_asym, f.mirror_asymmetry[2]),
+    length_far = std::min(length_far, f.mirror_far_share[2]);
     ++cars;
   }
   EXPECT_EQ(cars, 79);

@@ -462,8 +462,8 @@ TEST(SurfacePoints, RecoversAGridPointAndIgnoresAnOutlier) {
   EXPECT_EQ(fit.points[5].face, -1);  // no landmark, no point
   EXPECT_TRUE(std::isnan(fit.cost_px[5]));
   // The refined landmark reprojects exactly; the vertex does not.
-  const LandmarkError e = landmark_reprojection_error(surface_landmark_map(fit.points, m.vertex_count), m, cars,
-                                                      camera());
+  const LandmarkError e =
+      landmark_reprojection_error(surface_landmark_map(fit.points, m.vertex_count), m, cars, camera());
   EXPECT_NEAR(e.median_px, 0, 1e-9);
   EXPECT_GT(landmark_reprojection_error(only_keypoint_0(v), m, cars, camera()).median_px, 1);
 
@@ -503,8 +503,8 @@ TEST(SurfacePoints, MatchesBruteForceSearchForAnyThreadCount) {
         const Eigen::Vector3d w(i / 5.0, j / 5.0, (5 - i - j) / 5.0);
         double cost = 0;
         for (const CarAnnotation& car : cars) {
-          const Eigen::RowVector3d x =
-              w(0) * mesh.V.row(mesh.F(g, 0)) + w(1) * mesh.V.row(mesh.F(g, 1)) + w(2) * mesh.V.row(mesh.F(g, 2));
+          const Eigen::RowVector3d x = w(0) * mesh.V.row(mesh.F(g, 0)) + w(1) * mesh.V.row(mesh.F(g, 1)) +
+                                       w(2) * mesh.V.row(mesh.F(g, 2));
           const Eigen::MatrixXd p = project_posed(x, car.pose, camera());
           cost += std::min(std::hypot(p(0, 0) - car.keypoints(0, 0), p(0, 1) - car.keypoints(0, 1)), 6.0);
         }
@@ -557,15 +557,15 @@ TEST(LandmarkMap, RowsAreTheLandmarksWeights) {
   const std::vector<CarAnnotation> cars = cars_seeing_point(m, front_face(m), Eigen::Vector3d(1, 0, 0), 2);
   const int v = mesh.F(front_face(m), 0);
   const LandmarkError a = landmark_reprojection_error(only_keypoint_0(v), m, cars, camera());
-  const LandmarkError b = landmark_reprojection_error(vertex_landmark_map(only_keypoint_0(v), m.vertex_count),
-                                                      m, cars, camera());
+  const LandmarkError b =
+      landmark_reprojection_error(vertex_landmark_map(only_keypoint_0(v), m.vertex_count), m, cars, camera());
   EXPECT_EQ(a.median_px, b.median_px);
   EXPECT_EQ(a.mean_px, b.mean_px);
   // Keypoint 0 is labelled: an empty row for it, or a map of the wrong width, is refused.
-  EXPECT_THROW(landmark_reprojection_error(vertex_landmark_map(std::vector<int>(kNumCarKeypoints, -1),
-                                                               m.vertex_count),
-                                           m, cars, camera()),
-               Error);
+  EXPECT_THROW(
+      landmark_reprojection_error(vertex_landmark_map(std::vector<int>(kNumCarKeypoints, -1), m.vertex_count),
+                                  m, cars, camera()),
+      Error);
   EXPECT_THROW(landmark_reprojection_error(vertex_landmark_map(ids, m.vertex_count + 1), m, cars, camera()),
                Error);
   points[2].weights = {0.5, 0.5, 0.5};

@@ -194,10 +194,9 @@ TEST(Build, WholePipelineThenRerunSkipsEverything) {
   for (const char* t : {"convert_s", "evaluate_s", "cluster_s", "pca_s", "landmarks_s", "total_s"})
     EXPECT_TRUE(m["timings"].contains(t)) << t;
   for (const auto& [rel, hash] : m["files"].items()) EXPECT_EQ(shape::sha256_file(out / rel), hash) << rel;
-  for (const char* f :
-       {"clusters.json", "basis.json", "landmarks.json", "kpts_mapping/kpts_mapping.npy",
-        "kpts_mapping/surface_points.json", "merge_mean_car_shape/merge_mean_car_model_0.obj",
-        "pca_components/new_merge_1_components.npy"})
+  for (const char* f : {"clusters.json", "basis.json", "landmarks.json", "kpts_mapping/kpts_mapping.npy",
+                        "kpts_mapping/surface_points.json", "merge_mean_car_shape/merge_mean_car_model_0.obj",
+                        "pca_components/new_merge_1_components.npy"})
     EXPECT_TRUE(m["files"].contains(f)) << f;
   EXPECT_NE(first.output.find("\"eta_seconds\""), std::string::npos);
   // The manifest reads back as its typed record, and each car's conversion record is the one `deform`
@@ -346,8 +345,8 @@ TEST(Build, ImportOnlyGatherMarkFailedAndUntil) {
   ASSERT_EQ(m1["cars"].size(), 3u);
   for (const auto& car : m1["cars"]) EXPECT_EQ(car["status"], "failed");
 
-  const std::string gather = set.args(out) + " --import-only --from-shards '" + shard0.string() + "' '" +
-                             shard1.string() + "'";
+  const std::string gather =
+      set.args(out) + " --import-only --from-shards '" + shard0.string() + "' '" + shard1.string() + "'";
   r = shape::test::run_cli(gather);
   EXPECT_EQ(r.status, 1) << r.output;
   EXPECT_NE(r.output.find("3 car(s) failed"), std::string::npos) << r.output;

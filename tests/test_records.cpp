@@ -161,8 +161,8 @@ TEST(Records, RoundTrips) {
   EXPECT_EQ(json(m)["format"]["kpts_mapping"]["shape"], json({66, 10, 2}));
   shape::Manifest transferred = m;
   transferred.landmarks.reset();
-  transferred.landmarks_transfer =
-      shape::LandmarkTransferRecord{"/bundle", "fff", *m.keypoints, json{{"shift_mm", {1.5, 2}}}, std::nullopt};
+  transferred.landmarks_transfer = shape::LandmarkTransferRecord{"/bundle", "fff", *m.keypoints,
+                                                                 json{{"shift_mm", {1.5, 2}}}, std::nullopt};
   expect_round_trip(transferred);
   EXPECT_TRUE(json(transferred)["landmarks_transfer"]["surface_points"].is_null());
   transferred.landmarks_transfer->surface_points =
@@ -278,7 +278,7 @@ void expect_every_leaf_changes_the_key(const T& base, const std::function<std::s
 TEST(Records, EveryOptionChangesTheConversionKey) {
   shape::DeformOptions deform;
   deform.camera_angles = {Eigen::Vector3d(2.732, 30, 15)};  // an empty list would have no leaf
-  deform.thin_stages = {{512, 2.5e-7, 50}};                   // nor would an empty stage list
+  deform.thin_stages = {{512, 2.5e-7, 50}};                 // nor would an empty stage list
   const shape::PrepareOptions prepare;
   ASSERT_GE(json(deform).flatten().size(), 25u);
   expect_every_leaf_changes_the_key<shape::DeformOptions>(deform, [&](const shape::DeformOptions& o) {

@@ -571,8 +571,8 @@ TEST(Runtime, SurfacePointLandmarksAreAFixedLinearMap) {
   const Eigen::MatrixXd V = b.blend(p, c), L = b.landmarks(V);
   for (int j = 0; j < 66; ++j) {
     const SurfacePoint& q = rec.points[j];
-    const Eigen::RowVector3d want =
-        q.weights[0] * V.row(q.vertices[0]) + q.weights[1] * V.row(q.vertices[1]) + q.weights[2] * V.row(q.vertices[2]);
+    const Eigen::RowVector3d want = q.weights[0] * V.row(q.vertices[0]) +
+                                    q.weights[1] * V.row(q.vertices[1]) + q.weights[2] * V.row(q.vertices[2]);
     EXPECT_LT((L.row(j) - want).norm(), 1e-12) << j;
     EXPECT_LT((vb.landmarks(V).row(j) - V.row(vb.landmark_ids()(j))).norm(), 1e-15) << j;
   }
@@ -593,7 +593,8 @@ TEST(Runtime, SurfacePointLandmarksAreAFixedLinearMap) {
     for (int a = 0; a < 3; ++a) v(0, 3 * i + a) = V(i, a);
   b.landmarks_batch(v, lv);
   b.landmarks_backward_batch(g, dv);
-  EXPECT_NEAR((g.array() * lv.array()).sum(), (dv.array() * v.array()).sum(), 1e-9 * std::abs((g.array() * lv.array()).sum()));
+  EXPECT_NEAR((g.array() * lv.array()).sum(), (dv.array() * v.array()).sum(),
+              1e-9 * std::abs((g.array() * lv.array()).sum()));
 
   SurfacePointsRecord bad = rec;
   bad.landmark_vertices[3] += 1;
@@ -612,7 +613,8 @@ TEST(Runtime, SurfacePointLandmarksAreAFixedLinearMap) {
   bad = rec;
   bad.vertex_count = 7;
   s.write_surface_points(bad);
-  expect_refused(s.dir.path(), {"surface_points.json", "made for 7 vertices"}, {0.3, LandmarkKind::SurfacePoint});
+  expect_refused(s.dir.path(), {"surface_points.json", "made for 7 vertices"},
+                 {0.3, LandmarkKind::SurfacePoint});
   fs::remove(s.dir / "kpts_mapping" / "surface_points.json");
   expect_refused(s.dir.path(), {"surface_points.json", "missing"}, {0.3, LandmarkKind::SurfacePoint});
   EXPECT_NO_THROW(ShapeBasis::load(s.dir.path(), {0.3}));

@@ -36,7 +36,8 @@ namespace {
 
 struct Options {
   std::vector<std::string> cad;
-  std::string out, templ, schedule = "default", init, cameras, init_mesh, mirror_plane = "search", thin_stages;
+  std::string out, templ, schedule = "default", init, cameras, init_mesh, mirror_plane = "search",
+                          thin_stages;
   int views = 0, res = 0, iters = 0, threads = 2, views_per_iteration = -1, surface_views = 0,
       surface_res = 0, plateau_window = -1, surface_query_interval = 0, orientation_repair_rounds = -1,
       max_stage_repeats = -1, untangle_rounds = -1, completeness_samples = 0, completeness_stages = 0,

@@ -72,8 +72,9 @@ shapekit::Command cmd(
                      "reject cars whose relative reprojection error is above F × the set's median")
           ->default_val(4.0)
           ->check(shapekit::finite_range(0, 1e6, true));
-      app.add_flag("--no-surface-points", o->no_surface_points,
-                   "keep the landmarks at their vertices (no surface_points.json, landmarks/surface_points.h)");
+      app.add_flag(
+          "--no-surface-points", o->no_surface_points,
+          "keep the landmarks at their vertices (no surface_points.json, landmarks/surface_points.h)");
       app.add_option("--surface-rings", o->job.surface.rings,
                      "surface points: search faces within this many edges of the voted vertex")
           ->default_val(2)

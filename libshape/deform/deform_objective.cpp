@@ -77,7 +77,8 @@ void DeformObjective::set_completeness_query_interval(int interval) {
 }
 
 void DeformObjective::set_completeness_inside_weight(double w) {
-  if (!(w >= 0 && std::isfinite(w))) throw Error("deform objective: completeness inside weight must be finite and ≥ 0");
+  if (!(w >= 0 && std::isfinite(w)))
+    throw Error("deform objective: completeness inside weight must be finite and ≥ 0");
   if (completeness_) completeness_->set_inside_weight(w);
 }
 

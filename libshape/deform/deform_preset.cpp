@@ -92,8 +92,10 @@ DeformOptions rescale_schedule(const DeformOptions& options, int final_resolutio
     }
     // The thin stages keep their proportion to the schedule.
     for (auto& s : d.thin_stages)
-      s.iterations = total > 0 ? static_cast<int>(std::lround(s.iterations * static_cast<double>(total_iterations) / total))
-                               : s.iterations;
+      s.iterations =
+          total > 0
+              ? static_cast<int>(std::lround(s.iterations * static_cast<double>(total_iterations) / total))
+              : s.iterations;
   }
   return d;
 }

@@ -116,8 +116,9 @@ void validate_deform_options(const DeformOptions& o) {
     throw Error("deform: camera_distance must be positive and finite");
   if (o.thin_views < 0 || !(o.thin_camera_distance > 0) || !std::isfinite(o.thin_camera_distance) ||
       !(o.thin_viewing_angle_deg > 0 && o.thin_viewing_angle_deg < 90))
-    throw Error("deform: thin_views must be ≥ 0, thin_camera_distance positive and finite, "
-                "thin_viewing_angle_deg in (0, 90)");
+    throw Error(
+        "deform: thin_views must be ≥ 0, thin_camera_distance positive and finite, "
+        "thin_viewing_angle_deg in (0, 90)");
   if (!(o.viewing_angle_deg > 0 && o.viewing_angle_deg < 90))
     throw Error("deform: viewing_angle_deg must be in (0, 90)");
   if (!std::isfinite(o.view_phase)) throw Error("deform: view_phase must be finite");
@@ -332,10 +333,11 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
   }
   if (r.thin_parts && !o.thin_stages.empty() && o.thin_views > 0) {
     // The thin stages' own views (closer, wider: nearer the evaluation's), the sampler restarted on them.
-    std::vector<Camera> thin = o.symmetry ? mirror_paired_sphere_cameras(o.thin_views, o.thin_camera_distance,
-                                                                         o.thin_viewing_angle_deg, o.view_phase)
-                                          : sphere_cameras(o.thin_views, o.thin_camera_distance,
-                                                           o.thin_viewing_angle_deg, o.view_phase);
+    std::vector<Camera> thin =
+        o.symmetry
+            ? mirror_paired_sphere_cameras(o.thin_views, o.thin_camera_distance, o.thin_viewing_angle_deg,
+                                           o.view_phase)
+            : sphere_cameras(o.thin_views, o.thin_camera_distance, o.thin_viewing_angle_deg, o.view_phase);
     pair_views(thin);
     objective.set_cameras(std::move(thin), partner);
     sampler = ViewSampler(static_cast<int>(rendered.size()), per_step, o.seed);

@@ -25,8 +25,8 @@ LandmarkError landmark_reprojection_error(const std::vector<int>& landmarks, con
 LandmarkError landmark_reprojection_error(const LandmarkMap& L, const CarMeshes& meshes,
                                           const std::vector<CarAnnotation>& cars, const Intrinsics& K) {
   if (L.rows() != kNumCarKeypoints || L.cols() != meshes.vertex_count)
-    throw Error("landmark map is " + std::to_string(L.rows()) + "×" + std::to_string(L.cols()) + ", expected " +
-                std::to_string(kNumCarKeypoints) + "×" + std::to_string(meshes.vertex_count));
+    throw Error("landmark map is " + std::to_string(L.rows()) + "×" + std::to_string(L.cols()) +
+                ", expected " + std::to_string(kNumCarKeypoints) + "×" + std::to_string(meshes.vertex_count));
   LandmarkError out;
   out.keypoint_mean_px.assign(kNumCarKeypoints, 0.0);
   out.keypoint_count.assign(kNumCarKeypoints, 0);

@@ -156,7 +156,8 @@ LandmarkJobResult run_landmark_job(const LandmarkJob& job) {
     const double nan = std::numeric_limits<double>::quiet_NaN();
     e.surface_cost_px = r.surface ? r.surface->cost_px[k] : nan;
     e.vertex_cost_px = r.surface ? r.surface->vertex_cost_px[k] : nan;
-    e.surface_held_out_mean_reprojection_px = r.surface_held_out ? r.surface_held_out->keypoint_mean_px[k] : nan;
+    e.surface_held_out_mean_reprojection_px =
+        r.surface_held_out ? r.surface_held_out->keypoint_mean_px[k] : nan;
     if (r.surface && r.surface->points[k].face >= 0) e.surface_point = r.surface->points[k];
     rec.keypoints.push_back(std::move(e));
   }

@@ -46,11 +46,11 @@ struct LandmarkJobResult {
   std::optional<LandmarkError> reference;  // the reference table on the measured cars
   std::optional<SurfacePointFit> surface;  // with surface points on
   std::optional<LandmarkError> surface_in_sample, surface_held_out;  // the surface points, as the vertices
-  CorrespondenceSpread correspondence;     // per keypoint, over the voting cars' models
+  CorrespondenceSpread correspondence;            // per keypoint, over the voting cars' models
   std::vector<std::vector<int>> shared_vertices;  // groups of keypoints whose landmark is one vertex
   std::filesystem::path kpts_mapping_file, landmarks_json_file;
   std::filesystem::path surface_points_file;  // empty with surface points off
-  LandmarksRecord record;  // what landmarks.json holds
+  LandmarksRecord record;                     // what landmarks.json holds
 };
 
 // Runs the job. Bad cars are skipped and counted (InputIssues); throws shape::Error on unreadable inputs

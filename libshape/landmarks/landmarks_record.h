@@ -40,8 +40,8 @@ struct LandmarkSettings {
   std::string meshes, annotations, reference;  // paths as given; reference empty when none
   double scale = 1.0;                          // of the meshes
 };
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(LandmarkSettings, vote, robust, surface, split, split_rule, meshes, annotations,
-                                   reference, scale)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(LandmarkSettings, vote, robust, surface, split, split_rule, meshes,
+                                   annotations, reference, scale)
 
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(RejectedCar, annotation_id, reason, value)
 
@@ -137,10 +137,10 @@ struct SurfacePointsRecord {
   int vertex_count = 0, face_count = 0;  // of the template the points are on
   std::string faces_sha256;              // of that template's faces (as the manifest's template hash)
   SurfacePointOptions options;
-  std::vector<int> landmark_vertices;    // kNumCarKeypoints: the voted vertex each point was refined from
-  std::vector<SurfacePoint> points;      // kNumCarKeypoints
+  std::vector<int> landmark_vertices;  // kNumCarKeypoints: the voted vertex each point was refined from
+  std::vector<SurfacePoint> points;    // kNumCarKeypoints
 };
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(SurfacePointsRecord, meaning, vertex_count, face_count, faces_sha256, options,
-                                   landmark_vertices, points)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(SurfacePointsRecord, meaning, vertex_count, face_count, faces_sha256,
+                                   options, landmark_vertices, points)
 
 }  // namespace shape

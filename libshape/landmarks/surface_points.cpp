@@ -43,8 +43,8 @@ struct Candidates {
 };
 
 // Grid points (i, j, s − i − j) / s on every face with a corner within `rings` edges of v, faces in id order.
-Candidates candidates_around(const Eigen::MatrixXi& F, const std::vector<std::vector<int>>& vertex_faces, int v,
-                             int rings, int s) {
+Candidates candidates_around(const Eigen::MatrixXi& F, const std::vector<std::vector<int>>& vertex_faces,
+                             int v, int rings, int s) {
   std::set<int> ring{v}, frontier{v};
   for (int r = 0; r < rings; ++r) {
     std::set<int> next;

@@ -24,16 +24,16 @@
 namespace shape {
 
 struct SurfacePoint {
-  int face = -1;                             // template face; −1: no point (the keypoint has no landmark)
-  std::array<int, 3> vertices{-1, -1, -1};   // that face's corners, in the face's order
-  std::array<double, 3> weights{0, 0, 0};    // barycentric, ≥ 0, summing to 1, on `vertices`
+  int face = -1;                            // template face; −1: no point (the keypoint has no landmark)
+  std::array<int, 3> vertices{-1, -1, -1};  // that face's corners, in the face's order
+  std::array<double, 3> weights{0, 0, 0};   // barycentric, ≥ 0, summing to 1, on `vertices`
 };
 void to_json(nlohmann::json& j, const SurfacePoint& p);
 // Throws nlohmann's exceptions on a missing key or a wrong type.
 void from_json(const nlohmann::json& j, SurfacePoint& p);
 
 struct SurfacePointOptions {
-  bool enabled = true;  // fit surface points at all (`shapekit landmarks --no-surface-points` turns it off)
+  bool enabled = true;    // fit surface points at all (`shapekit landmarks --no-surface-points` turns it off)
   int rings = 2;          // faces with a corner within this many edges of the voted vertex are searched
   int subdivisions = 12;  // barycentric grid step 1/subdivisions (12: under 0.1 of the edge, ~0.5 px)
   double truncation_px = 20;  // per-car cost cap (about 3 × the held-out median error)
@@ -41,10 +41,10 @@ struct SurfacePointOptions {
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(SurfacePointOptions, enabled, rings, subdivisions, truncation_px)
 
 struct SurfacePointFit {
-  std::vector<SurfacePoint> points;   // kNumCarKeypoints entries
-  std::vector<double> cost_px;        // the point's cost; NaN where no car labels the keypoint
+  std::vector<SurfacePoint> points;    // kNumCarKeypoints entries
+  std::vector<double> cost_px;         // the point's cost; NaN where no car labels the keypoint
   std::vector<double> vertex_cost_px;  // the voted vertex's cost, the same measure; NaN likewise
-  std::vector<int> cars;              // cars labelling the keypoint
+  std::vector<int> cars;               // cars labelling the keypoint
 };
 
 // Fits the surface points of `landmarks` (kNumCarKeypoints vertex ids, −1 for none) on `cars` (drawable,

@@ -195,8 +195,10 @@ void from_json(const nlohmann::json& j, CanonicalFrame& f) {
     f.scale_source = j.at("scale_source").get<std::string>();
     f.up_scores = j.at("up_scores").get<std::array<double, 4>>();
     f.up_margin = j.at("up_margin").get<double>();
-    if (j.contains("mirror_asymmetry")) f.mirror_asymmetry = j.at("mirror_asymmetry").get<std::array<double, 3>>();
-    if (j.contains("mirror_far_share")) f.mirror_far_share = j.at("mirror_far_share").get<std::array<double, 3>>();
+    if (j.contains("mirror_asymmetry"))
+      f.mirror_asymmetry = j.at("mirror_asymmetry").get<std::array<double, 3>>();
+    if (j.contains("mirror_far_share"))
+      f.mirror_far_share = j.at("mirror_far_share").get<std::array<double, 3>>();
   } catch (const nlohmann::json::exception& e) {
     throw Error(std::string("bad canonical frame record: ") + e.what());
   }
@@ -357,8 +359,7 @@ std::string describe(const CanonicalFrame& f) {
             ? std::string("detected: the CAD is mirror-symmetric across ") + kAxisNames[width_axis] +
                   ", which the longest-extent rule took for the length"
             : f.length_source) +
-       "), scale " + format_double(f.scale) +
-       " (" +
+       "), scale " + format_double(f.scale) + " (" +
        (f.scale_source == "assumed" ? std::string("assumed metres")
         : f.unit == "length"        ? std::string("--length")
                                     : "--unit " + f.unit) +

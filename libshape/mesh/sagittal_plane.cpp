@@ -65,7 +65,8 @@ class MirrorDistances {
   // The distances for the plane x = c (or the plane perpendicular to `axis` at c) of the first `count`
   // samples (all when negative), in sample order; on the calling thread only unless `parallel` (a few
   // hundred queries cost less than waking the threads).
-  const std::vector<double>& distances(double c, Eigen::Index count = -1, int axis = 0, bool parallel = true) {
+  const std::vector<double>& distances(double c, Eigen::Index count = -1, int axis = 0,
+                                       bool parallel = true) {
     const Eigen::Index n = count < 0 ? P_.rows() : std::min(count, P_.rows());
     d_.resize(static_cast<size_t>(n));
     const bool nested = omp_in_parallel() != 0;

@@ -87,7 +87,8 @@ SagittalPlane sagittal_plane_at(const Eigen::MatrixXd& V, const Eigen::MatrixXi&
 // asymmetric. Throws as sagittal_plane does.
 std::array<SagittalPlane, 3> mirror_planes_across(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
                                                   const std::array<bool, 3>& axes,
-                                                  const SagittalPlaneOptions& options, const std::string& what);
+                                                  const SagittalPlaneOptions& options,
+                                                  const std::string& what);
 
 // What is reported to the user (the conversion's log): a far share above kNotableFarShare (more than 5 %
 // of the surface has no mirror image within far_threshold, e.g. a large one-sided part), or a plane more

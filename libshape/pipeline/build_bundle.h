@@ -69,7 +69,7 @@ struct BuildOptions {
   ClusterOptions cluster;
   PcaOptions pca;
   VoteOptions vote;
-  RobustVoteOptions robust;  // which annotations the vote sets aside (landmarks/robust_vote.h)
+  RobustVoteOptions robust;     // which annotations the vote sets aside (landmarks/robust_vote.h)
   SurfacePointOptions surface;  // the voted landmarks' surface points (landmarks/surface_points.h)
   std::string landmark_split = "all";
   // With landmarks_from (a bundle of the same template topology): its landmark table carried over with a

@@ -218,7 +218,7 @@ struct LandmarkTransferRecord {
   std::string transferred_from;  // the source bundle
   std::string source_faces_sha256;
   KeypointSummary keypoints;
-  nlohmann::json details = nlohmann::json::object();  // the transfer's per-keypoint figures
+  nlohmann::json details = nlohmann::json::object();   // the transfer's per-keypoint figures
   std::optional<CarriedSurfacePoints> surface_points;  // null: the source has none, none written
 };
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(LandmarkTransferRecord, transferred_from, source_faces_sha256, keypoints,

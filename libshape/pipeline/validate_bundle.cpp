@@ -185,8 +185,8 @@ BundleReport validate_bundle(const fs::path& dir) {
       const SurfacePointsRecord r = nlohmann::json::parse(in).get<SurfacePointsRecord>();
       if ((n >= 0 && r.vertex_count != n) || (F0.size() && r.face_count != F0.rows()))
         c.fail(rel, "made for " + std::to_string(r.vertex_count) + " vertices and " +
-                        std::to_string(r.face_count) + " faces, the means have " + std::to_string(n) + " and " +
-                        std::to_string(F0.rows()));
+                        std::to_string(r.face_count) + " faces, the means have " + std::to_string(n) +
+                        " and " + std::to_string(F0.rows()));
       else if (F0.size() && r.faces_sha256 != faces_sha256(F0))
         c.fail(rel, "faces_sha256 differs from the means' faces");
       if (r.points.size() != 66 || r.landmark_vertices.size() != 66) {
@@ -200,7 +200,7 @@ BundleReport validate_bundle(const fs::path& dir) {
                             ", not kpts_mapping.npy's landmark " + std::to_string(landmarks[k]));
           if (p.face == -1) continue;
           if (p.face < 0 || (F0.size() && (p.face >= F0.rows() || p.vertices[0] != F0(p.face, 0) ||
-                                          p.vertices[1] != F0(p.face, 1) || p.vertices[2] != F0(p.face, 2))))
+                                           p.vertices[1] != F0(p.face, 1) || p.vertices[2] != F0(p.face, 2))))
             c.fail(rel, what + " is not on face " + std::to_string(p.face) + " of the means");
           const double sum = p.weights[0] + p.weights[1] + p.weights[2];
           if (!(p.weights[0] >= 0 && p.weights[1] >= 0 && p.weights[2] >= 0 && std::abs(sum - 1) <= 1e-9))

@@ -190,7 +190,8 @@ ShapeBasis ShapeBasis::load(const fs::path& dir, const ShapeBasisOptions& option
                     std::to_string(b.landmarks_(j)));
       if (p.face < 0 || p.face >= b.F_.rows() || p.vertices[0] != b.F_(p.face, 0) ||
           p.vertices[1] != b.F_(p.face, 1) || p.vertices[2] != b.F_(p.face, 2))
-        throw Error(quoted(sp) + ": keypoint " + std::to_string(j) + "'s point is not on a face of the bundle");
+        throw Error(quoted(sp) + ": keypoint " + std::to_string(j) +
+                    "'s point is not on a face of the bundle");
     }
     b.L_ = in_file(sp, [&] { return surface_landmark_map(r.points, b.num_vertices_); });
     b.surface_points_ = r.points;
