@@ -13,9 +13,11 @@ file(GLOB FUZZ_LIB_SOURCES CONFIGURE_DEPENDS
   ${PROJECT_SOURCE_DIR}/libshape/io/*.cpp
   ${PROJECT_SOURCE_DIR}/libshape/core/*.cpp
   ${PROJECT_SOURCE_DIR}/libshape/runtime/*.cpp)
-# What the runtime loader reads besides the basis: the keypoint record and names, the mirror map.
+# What the runtime loader reads besides the basis: the keypoint record and names, the mirror map, the
+# surface-point landmarks and their sparse map (their fit, in the same file, reads the car meshes).
 set(FUZZ_RUNTIME_DEPS render/pose_projection.cpp landmarks/keypoint_semantics.cpp template/mirror_record.cpp
-                      template/spherified_cube.cpp)
+                      template/spherified_cube.cpp landmarks/landmark_map.cpp landmarks/surface_points.cpp
+                      landmarks/car_meshes.cpp)
 list(TRANSFORM FUZZ_RUNTIME_DEPS PREPEND ${PROJECT_SOURCE_DIR}/libshape/)
 # The generated headers, as libshape/CMakeLists.txt makes them.
 configure_file(${PROJECT_SOURCE_DIR}/libshape/core/version.h.in
