@@ -1,31 +1,34 @@
 # libFuzzer harnesses and the sanitized I/O and runtime tests (scripts/fuzz.sh), in a build folder of their
 # own configured with clang:
 #   cmake -S . -B build-fuzz -DCMAKE_CXX_COMPILER=clang++ -DSHAPEKIT_BUILD_FUZZERS=ON
-# Only the readers are built (libshape/io, core, runtime and what it reads with, and the template generator
-# test_io uses), with AddressSanitizer and UndefinedBehaviorSanitizer; the rest of the toolkit is not needed
-# and not built.
+# Only the readers are built (libshape/io, core, runtime and the library sources they and the tests include),
+# with AddressSanitizer and UndefinedBehaviorSanitizer; the rest of the toolkit is not needed and not built.
 if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   message(FATAL_ERROR "SHAPEKIT_BUILD_FUZZERS needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
 endif()
 
 set(SAN_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g -O1)
-file(GLOB FUZZ_LIB_SOURCES CONFIGURE_DEPENDS
+# The readers and the runtime, and whatever library sources they, the harness and the sanitized tests below
+# include (cmake/SourceClosure.cmake): the list follows the code, so the loader reading a new module needs
+# no edit here.
+set(SAN_TESTS test_io test_npy test_annotations test_runtime test_fuzz_regressions)
+file(GLOB FUZZ_SEEDS CONFIGURE_DEPENDS
   ${PROJECT_SOURCE_DIR}/libshape/io/*.cpp
   ${PROJECT_SOURCE_DIR}/libshape/core/*.cpp
   ${PROJECT_SOURCE_DIR}/libshape/runtime/*.cpp)
-# What the runtime loader reads besides the basis: the keypoint record and names, the mirror map, the
-# surface-point landmarks and their sparse map (their fit, in the same file, reads the car meshes).
-set(FUZZ_RUNTIME_DEPS render/pose_projection.cpp landmarks/keypoint_semantics.cpp template/mirror_record.cpp
-                      template/spherified_cube.cpp landmarks/landmark_map.cpp landmarks/surface_points.cpp
-                      landmarks/car_meshes.cpp)
-list(TRANSFORM FUZZ_RUNTIME_DEPS PREPEND ${PROJECT_SOURCE_DIR}/libshape/)
+list(APPEND FUZZ_SEEDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_harness.cpp ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_targets.h)
+foreach(name ${SAN_TESTS})
+  list(APPEND FUZZ_SEEDS ${PROJECT_SOURCE_DIR}/tests/${name}.cpp)
+endforeach()
+include(${PROJECT_SOURCE_DIR}/cmake/SourceClosure.cmake)
+shapekit_source_closure(FUZZ_LIB_SOURCES ${FUZZ_SEEDS})
 # The generated headers, as libshape/CMakeLists.txt makes them.
 configure_file(${PROJECT_SOURCE_DIR}/libshape/core/version.h.in
                ${PROJECT_BINARY_DIR}/include/libshape/core/version.h @ONLY)
 file(READ ${PROJECT_SOURCE_DIR}/data/apollocar3d_keypoints.json SHAPEKIT_KEYPOINTS_JSON)
 configure_file(${PROJECT_SOURCE_DIR}/libshape/landmarks/keypoint_names_data.h.in
                ${PROJECT_BINARY_DIR}/include/libshape/landmarks/keypoint_names_data.h @ONLY)
-add_library(shape_io_san STATIC ${FUZZ_LIB_SOURCES} ${FUZZ_RUNTIME_DEPS})
+add_library(shape_io_san STATIC ${FUZZ_LIB_SOURCES})
 target_include_directories(shape_io_san PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/include)
 target_compile_definitions(shape_io_san PUBLIC SHAPEKIT_VERSION="${PROJECT_VERSION}")
 target_compile_options(shape_io_san PUBLIC ${SAN_FLAGS} PRIVATE -fsanitize=fuzzer-no-link)
@@ -49,7 +52,7 @@ endforeach()
 find_package(GTest REQUIRED)
 include(GoogleTest)
 set(SHAPEKIT_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "the read-only shared data folder")
-foreach(name test_io test_npy test_annotations test_runtime test_fuzz_regressions)
+foreach(name ${SAN_TESTS})
   add_executable(san_${name} ${PROJECT_SOURCE_DIR}/tests/${name}.cpp)
   target_link_libraries(san_${name} PRIVATE shape_io_san GTest::gtest GTest::gtest_main)
   target_compile_definitions(san_${name} PRIVATE

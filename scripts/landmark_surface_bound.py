@@ -19,25 +19,11 @@ import os
 
 import numpy as np
 
+from apollo_convention import split_part, to_camera
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 APOLLO = os.path.join(os.environ.get("SHAPEKIT_SHARED_DIR", os.path.join(HERE, "..", "..", "shared")),
                       "data", "apollocar3d")
-M64 = (1 << 64) - 1
-
-
-def split_part(image_id):
-    x = (image_id + 0x9E3779B97F4A7C15) & M64
-    x = ((x ^ (x >> 30)) * 0xBF58476D1CE4E5B9) & M64
-    x = ((x ^ (x >> 27)) * 0x94D049BB133111EB) & M64
-    return (x ^ (x >> 31)) & 1
-
-
-def rotation(roll, pitch, yaw):
-    cr, sr, cp, sp, cy, sy = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch), np.cos(yaw), np.sin(yaw)
-    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
-    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
-    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
-    return rz @ ry @ rx
 
 
 def read_obj(path, scale):
@@ -62,7 +48,7 @@ def load(meshdir, scale):
     cars = []
     for a in data["annotations"]:
         p = a["pose"]
-        cam = (rotation(*p[:3]) @ (meshes[a["category_id"]] * [-1, -1, 1]).T).T + p[3:]
+        cam = to_camera(np.asarray(p), meshes[a["category_id"]])
         if (cam[:, 2] <= 1e-3).any():
             continue  # select_drawable_cars: behind the camera
         kp = np.array(a["keypoints"], dtype=float).reshape(66, 3)

@@ -22,22 +22,8 @@ if not os.path.isfile(os.path.join(APOLLO, "keypoints_vote.json")) or not CLI:
     print(f"skip: {APOLLO} or SHAPEKIT_CLI missing")
     sys.exit(77)
 
-M64 = (1 << 64) - 1
-
-
-def split_part(image_id):
-    x = (image_id + 0x9E3779B97F4A7C15) & M64
-    x = ((x ^ (x >> 30)) * 0xBF58476D1CE4E5B9) & M64
-    x = ((x ^ (x >> 27)) * 0x94D049BB133111EB) & M64
-    return (x ^ (x >> 31)) & 1
-
-
-def rotation(roll, pitch, yaw):
-    cr, sr, cp, sp, cy, sy = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch), np.cos(yaw), np.sin(yaw)
-    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
-    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
-    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
-    return rz @ ry @ rx
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
+from apollo_convention import split_part, to_camera  # noqa: E402  (after the skip: it needs numpy)
 
 
 def vertices(path):
@@ -49,7 +35,7 @@ def held_out_errors(landmarks, annotations, meshes, K):
     errors, within = [], []
     for a in annotations:
         p = a["pose"]
-        cam = (rotation(*p[:3]) @ (meshes[a["category_id"]][landmarks] * [-1, -1, 1]).T).T + p[3:]
+        cam = to_camera(np.asarray(p), meshes[a["category_id"]][landmarks])
         uv = np.c_[K["fx"] * cam[:, 0] / cam[:, 2] + K["cx"], K["fy"] * cam[:, 1] / cam[:, 2] + K["cy"]]
         kp = np.array(a["keypoints"], dtype=float).reshape(66, 3)
         m = kp[:, 2] > 0

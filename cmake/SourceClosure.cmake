@@ -1,0 +1,36 @@
+# shapekit_source_closure(OUT_VAR SEED...)
+# The library sources that SEED (source or header files) need, derived from the code instead of kept by
+# hand: each `#include "libshape/<module>/<name>.h"` found, transitively, brings in that header and its
+# `libshape/<module>/<name>.cpp` when one exists. OUT_VAR receives the libshape .cpp files reached,
+# seeds included, sorted. Every file read re-runs the configure step when it changes, so a new include
+# in the loader takes its source along at the next build.
+function(shapekit_source_closure out_var)
+  set(queue ${ARGN})
+  set(seen "")
+  set(sources "")
+  while(queue)
+    list(POP_FRONT queue file)
+    if(file IN_LIST seen)
+      continue()
+    endif()
+    list(APPEND seen ${file})
+    if(file MATCHES "^${PROJECT_SOURCE_DIR}/libshape/.*\\.cpp$")
+      list(APPEND sources ${file})
+    endif()
+    file(STRINGS ${file} includes REGEX "^[ \t]*#[ \t]*include[ \t]*\"libshape/[^\"]+\"")
+    foreach(line IN LISTS includes)
+      string(REGEX REPLACE "^[ \t]*#[ \t]*include[ \t]*\"(libshape/[^\"]+)\".*$" "\\1" header "${line}")
+      # Generated headers (version.h, keypoint_names_data.h) are not in the source tree.
+      if(EXISTS ${PROJECT_SOURCE_DIR}/${header})
+        list(APPEND queue ${PROJECT_SOURCE_DIR}/${header})
+      endif()
+      string(REGEX REPLACE "\\.h$" ".cpp" source "${header}")
+      if(EXISTS ${PROJECT_SOURCE_DIR}/${source})
+        list(APPEND queue ${PROJECT_SOURCE_DIR}/${source})
+      endif()
+    endforeach()
+  endwhile()
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${seen})
+  list(SORT sources)
+  set(${out_var} ${sources} PARENT_SCOPE)
+endfunction()
