@@ -375,22 +375,33 @@ TEST(DeformToTemplate, OrientationBarrierAndRepairLeaveNoFlippedFace) {
   auto o = short_options();
   o.orientation_weight = 0;
   o.orientation_repair_rounds = 0;
+  // Barrier and orientation repair off: the final repair (deform/untangle.h, on by default) finds the
+  // folds and removes them all.
   const auto folded = shape::deform_to_template(V, F, T, TF, o);
-  const int flipped = shape::count_flipped_faces(T, folded.V, TF);
+  const int flipped = folded.untangle.flipped_before;
   ASSERT_GT(flipped, 5) << "the block car no longer folds without the barrier: the test shows nothing";
   EXPECT_EQ(folded.flipped_before_repair, flipped);
   EXPECT_EQ(folded.repair_steps, 0);
-  // The final repair alone: more steps until nothing is flipped.
+  EXPECT_TRUE(folded.untangle.clean());
+  EXPECT_EQ(shape::count_flipped_faces(T, folded.V, TF), 0);
+  EXPECT_EQ(shape::count_self_intersections(folded.V, TF), 0);
+  EXPECT_GT(folded.untangle.moved_vertices, 0);
+  EXPECT_GT(folded.untangle.max_displacement, 0);
+  // The orientation repair alone (the final repair off): more steps until nothing is flipped.
   o.orientation_repair_rounds = 3;
+  o.untangle_rounds = 0;
   const auto repaired = shape::deform_to_template(V, F, T, TF, o);
   EXPECT_EQ(repaired.flipped_before_repair, flipped);
   EXPECT_GT(repaired.repair_steps, 0);
   EXPECT_EQ(repaired.iterations, folded.iterations + repaired.repair_steps);
   EXPECT_EQ(shape::count_flipped_faces(T, repaired.V, TF), 0);
+  EXPECT_EQ(repaired.untangle.flipped_before, 0);
   EXPECT_GT(repaired.train_iou, folded.train_iou - 0.01);
-  // The default barrier during the stages.
+  // The default barrier during the stages: nothing left for either repair.
   const auto guarded = shape::deform_to_template(V, F, T, TF, short_options());
   EXPECT_EQ(shape::count_flipped_faces(T, guarded.V, TF), 0);
+  EXPECT_EQ(guarded.untangle.flipped_before, 0);
+  EXPECT_EQ(guarded.untangle.moved_vertices, 0);
   EXPECT_LT(guarded.flipped_before_repair, flipped);
   EXPECT_GT(guarded.train_iou, folded.train_iou - 0.01);
 }
@@ -682,17 +693,123 @@ TEST(DeformToTemplate, ThinStagesRunOnlyOnThinParts) {
   EXPECT_THROW(shape::deform_to_template(B, BF, T, TF, thin), shape::Error);
 }
 
-TEST(Untangle, RemovesAPushedThroughVertexAndLeavesTheRestAlone) {
+// Checks that untangle's result is clean, by eval's counters, and its figures are those of (V, out).
+void expect_clean_repair(const shape::UntangleResult& r, const Eigen::MatrixXd& V, const Eigen::MatrixXd& out,
+                         const Eigen::MatrixXi& F, const Eigen::MatrixXd& T) {
+  EXPECT_TRUE(r.clean());
+  EXPECT_EQ(shape::count_self_intersections(out, F), 0);
+  EXPECT_EQ(shape::count_flipped_faces(T, out, F), 0);
+  int moved = 0;
+  double largest = 0;
+  for (Eigen::Index v = 0; v < V.rows(); ++v)
+    if (out.row(v) != V.row(v)) ++moved, largest = std::max(largest, (out.row(v) - V.row(v)).norm());
+  EXPECT_EQ(r.moved_vertices, moved);
+  EXPECT_EQ(r.max_displacement, largest);
+  EXPECT_GT(r.faces, 0);
+  EXPECT_GT(r.rounds, 0);
+}
+
+// Checks that X is exactly mirror-symmetric about x = 0 under the vertex map `mirror`.
+void expect_mirror_symmetric(const Eigen::MatrixXd& X, const Eigen::VectorXi& mirror) {
+  for (Eigen::Index v = 0; v < X.rows(); ++v) {
+    const int m = mirror[v];
+    EXPECT_EQ(X(v, 0), -X(m, 0));
+    EXPECT_EQ(X(v, 1), X(m, 1));
+    EXPECT_EQ(X(v, 2), X(m, 2));
+  }
+}
+
+TEST(Untangle, LeavesACleanMeshBitForBit) {
+  Eigen::MatrixXd T, out;
+  Eigen::MatrixXi F;
+  shape::load_template("", T, F);
+  const Eigen::VectorXi mirror = shape::mirror_map(T, F).vertex;
+  // The template, and the template stretched like a car and squashed like a wing: clean, untouched.
+  Eigen::MatrixXd W = T;
+  W.col(0) *= 0.4, W.col(1) *= 0.02, W.col(2) *= 1.1;
+  for (const Eigen::MatrixXd* V : {&T, &W}) {
+    out.setConstant(T.rows(), 3, 7.0);  // overwritten
+    const auto r = shape::untangle(*V, F, T, mirror, {}, out);
+    EXPECT_EQ(out, *V);
+    EXPECT_TRUE(r.clean());
+    EXPECT_EQ(r.rounds, 0);
+    EXPECT_EQ(r.faces, 0);
+    EXPECT_EQ(r.moved_vertices, 0);
+    EXPECT_EQ(r.max_displacement, 0);
+  }
+}
+
+TEST(Untangle, RepairsAFoldedFaceWithABoundedMove) {
+  Eigen::MatrixXd T, out;
+  Eigen::MatrixXi F;
+  shape::load_template("", T, F);
+  const Eigen::VectorXi none;
+  // A vertex slid on the sphere past one of its neighbours: the faces between turn over (a fold).
+  const int k = 100;
+  int nb = -1;
+  for (Eigen::Index f = 0; f < F.rows() && nb < 0; ++f)
+    for (int c = 0; c < 3; ++c)
+      if (F(f, c) == k) nb = F(f, (c + 1) % 3);
+  Eigen::MatrixXd V = T;
+  const Eigen::RowVector3d p = T.row(nb) + 0.6 * (T.row(nb) - T.row(k));
+  V.row(k) = p * (T.row(k).norm() / p.norm());
+  const double push = (V.row(k) - T.row(k)).norm();
+  ASSERT_GT(shape::count_flipped_faces(T, V, F), 0);
+  shape::UntangleOptions o;
+  o.rounds = 0;  // off: unchanged, the defects counted
+  auto r = shape::untangle(V, F, T, none, o, out);
+  EXPECT_EQ(out, V);
+  EXPECT_EQ(r.flipped, shape::count_flipped_faces(T, V, F));
+  EXPECT_EQ(r.self_intersections, shape::count_self_intersections(V, F));
+  EXPECT_FALSE(r.clean());
+  r = shape::untangle(V, F, T, none, {}, out);
+  EXPECT_EQ(r.flipped_before, shape::count_flipped_faces(T, V, F));
+  expect_clean_repair(r, V, out, F, T);
+  // Local and bounded: a few vertices around the fold, none moved farther than the vertex was pushed.
+  EXPECT_LT(r.moved_vertices, 20);
+  EXPECT_LE(r.max_displacement, push);
+  // Deterministic: the same input gives the same output, bit for bit.
+  Eigen::MatrixXd again;
+  const auto s = shape::untangle(V, F, T, none, {}, again);
+  EXPECT_EQ(again, out);
+  EXPECT_EQ(s.rounds, r.rounds);
+}
+
+TEST(Untangle, RepairsASelfIntersectionWithABoundedMove) {
+  Eigen::MatrixXd T, out;
+  Eigen::MatrixXi F;
+  shape::load_template("", T, F);
+  const Eigen::VectorXi mirror = shape::mirror_map(T, F).vertex;
+  // A wing: the template squashed to 5 % of its height, and the vertex at its top (with its mirror image)
+  // pushed through its bottom sheet. The pit's walls still face up (no face flipped), but they cross the
+  // bottom sheet.
+  Eigen::MatrixXd V = T;
+  V.col(1) *= 0.05;
+  Eigen::Index top = 0;
+  V.col(1).maxCoeff(&top);
+  const double thick = V(top, 1) - V.col(1).minCoeff();
+  V(top, 1) -= 1.3 * thick;
+  V(mirror[top], 1) = V(top, 1);
+  ASSERT_GT(shape::count_self_intersections(V, F), 0);
+  ASSERT_EQ(shape::count_flipped_faces(T, V, F), 0);
+  const auto r = shape::untangle(V, F, T, mirror, {}, out);
+  EXPECT_GT(r.self_intersections_before, 0);
+  EXPECT_EQ(r.flipped_before, 0);
+  expect_clean_repair(r, V, out, F, T);
+  EXPECT_LT(r.moved_vertices, 40);
+  EXPECT_LE(r.max_displacement, 1.3 * thick);
+  expect_mirror_symmetric(out, mirror);  // a symmetric mesh stays exactly symmetric
+  Eigen::MatrixXd again;
+  shape::untangle(V, F, T, mirror, {}, again);
+  EXPECT_EQ(again, out);
+}
+
+TEST(Untangle, RemovesAPushedThroughVertexAndKeepsTheMirror) {
   Eigen::MatrixXd T, out;
   Eigen::MatrixXi F;
   shape::load_template("", T, F);
   const Eigen::VectorXi mirror = shape::mirror_map(T, F).vertex;
   const Eigen::VectorXi none;
-  // A clean mesh: nothing to do, returned as it is.
-  auto r = shape::untangle(T, F, T, none, {}, out);
-  EXPECT_EQ(out, T);
-  EXPECT_EQ(r.rounds, 0);
-  EXPECT_EQ(r.moved_vertices, 0);
   // One vertex (off the mirror plane) and its mirror image pushed through the sphere's centre: their faces
   // turn over and cross the far side.
   int k = 0;
@@ -703,34 +820,27 @@ TEST(Untangle, RemovesAPushedThroughVertexAndLeavesTheRestAlone) {
   V(mirror[k], 0) = -V(k, 0);
   ASSERT_GT(shape::count_self_intersections(V, F), 0);
   ASSERT_GT(shape::count_flipped_faces(T, V, F), 0);
-  shape::UntangleOptions o;
-  o.rounds = 0;  // off: unchanged, defects reported
-  r = shape::untangle(V, F, T, mirror, o, out);
-  EXPECT_EQ(out, V);
-  EXPECT_GT(r.self_intersections, 0);
-  r = shape::untangle(V, F, T, mirror, {}, out);
+  const auto r = shape::untangle(V, F, T, mirror, {}, out);
   EXPECT_GT(r.self_intersections_before, 0);
   EXPECT_GT(r.flipped_before, 0);
-  EXPECT_EQ(r.self_intersections, 0);
-  EXPECT_EQ(r.flipped, 0);
-  EXPECT_EQ(shape::count_self_intersections(out, F), 0);
-  EXPECT_EQ(shape::count_flipped_faces(T, out, F), 0);
+  expect_clean_repair(r, V, out, F, T);
   // Only vertices near the defect moved, and the mesh is still exactly mirror-symmetric.
-  int moved = 0;
-  for (Eigen::Index v = 0; v < T.rows(); ++v) {
-    if (out.row(v) != V.row(v)) ++moved;
-    const int m = mirror[v];
-    EXPECT_EQ(out(v, 0), -out(m, 0));
-    EXPECT_EQ(out(v, 1), out(m, 1));
-    EXPECT_EQ(out(v, 2), out(m, 2));
-  }
-  EXPECT_EQ(moved, r.moved_vertices);
-  EXPECT_GT(moved, 2);
-  EXPECT_LT(moved, T.rows() / 4);
+  expect_mirror_symmetric(out, mirror);
+  EXPECT_GT(r.moved_vertices, 2);
+  EXPECT_LT(r.moved_vertices, T.rows() / 4);
   EXPECT_THROW(shape::untangle(V.topRows(10), F, T, none, {}, out), shape::Error);
   EXPECT_THROW(shape::untangle(V, F, T, mirror.head(5), {}, out), shape::Error);
-  o = {};
+  shape::UntangleOptions o;
   o.step = 0;
+  EXPECT_THROW(shape::untangle(V, F, T, none, o, out), shape::Error);
+  o = {};
+  o.barrier_margin = 1;
+  EXPECT_THROW(shape::untangle(V, F, T, none, o, out), shape::Error);
+  o = {};
+  o.min_step = 0;
+  EXPECT_THROW(shape::untangle(V, F, T, none, o, out), shape::Error);
+  o = {};
+  o.barrier_steps = -1;
   EXPECT_THROW(shape::untangle(V, F, T, none, o, out), shape::Error);
 }
 

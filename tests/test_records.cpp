@@ -74,6 +74,7 @@ shape::ConversionRecord conversion_record() {
   c.seconds = 1.5;
   c.cpu_seconds = 1.25;
   c.quality = {0.9, true, 0L, 2, 3};
+  c.quality.final_repair = {3, 5, 2, 1, 7, 2, 9, 14, 0.025};  // not clean: 2 pairs, 1 face left
   return c;
 }
 

@@ -369,11 +369,12 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
       if (count_flipped_faces(templV, V, templF) == 0) break;
     }
   }
-  if (o.untangle_rounds > 0) {
+  {
     UntangleOptions u;
     u.rounds = o.untangle_rounds;
     Eigen::MatrixXd clean;
     r.untangle = untangle(V, templF, templV, mirror, u, clean);
+    r.untangle.max_displacement /= r.scale;  // normalized units → metres
     V = clean;
   }
   r.iou_loss = loss.iou;

@@ -163,10 +163,10 @@ struct DeformOptions {
   int thin_views = 0;
   double thin_camera_distance = 1.6;
   double thin_viewing_angle_deg = 30.0;
-  // Defects the orientation repair leaves (faces still flipped, self-intersecting face pairs) removed by
-  // local smoothing (deform/untangle.h) for at most this many rounds; 0: not done. A mesh without a
-  // defect is left as it is.
-  int untangle_rounds = 0;
+  // The final repair: defects the orientation repair leaves (faces still flipped, self-intersecting face
+  // pairs) removed by local untangling (deform/untangle.h) for at most this many rounds; 0: not done (the
+  // defects are still counted in `untangle`). A mesh without a defect is left as it is, bit for bit.
+  int untangle_rounds = 60;
   // Early stopping: a stage (each round of it) ends before its `iterations` once the mean total loss of
   // its last plateau_window steps is not below that of the plateau_window steps before by at least
   // plateau_min_gain times the latter (the views differ from step to step, so single steps are too
@@ -227,7 +227,7 @@ struct DeformResult {
   int flipped_before_repair = 0;  // faces flipped against the template after the stages
   int repair_steps = 0;           // Adam steps of the final orientation repair (part of `iterations`)
   bool thin_parts = false;        // a stage round ended below repeat_below_iou: thin-part weights used
-  UntangleResult untangle;        // the final clean-up (all zero when it was off)
+  UntangleResult untangle;        // the final repair: what it found and did (max_displacement in metres)
   double seconds = 0;             // wall time of the optimization
   double cpu_seconds = 0;         // CPU time of the calling thread (all of it when views run serially,
                                   // as inside a parallel loop over cars)

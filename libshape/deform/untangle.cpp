@@ -1,12 +1,105 @@
 #include "libshape/deform/untangle.h"
 
 #include <algorithm>
+#include <array>
 #include <vector>
 
+#include <Eigen/Geometry>
+
 #include "libshape/core/error.h"
+#include "libshape/deform/adam.h"
+#include "libshape/deform/orientation_barrier.h"
 #include "libshape/eval/mesh_quality.h"
 
 namespace shape {
+
+namespace {
+
+struct Defects {
+  std::vector<std::array<int, 2>> pairs;
+  std::vector<int> flipped;
+  size_t count() const { return pairs.size() + flipped.size(); }
+};
+
+Defects find_defects(const Eigen::MatrixXd& X, const Eigen::MatrixXi& F, const Eigen::MatrixXd& templV) {
+  return {self_intersecting_pairs(X, F), flipped_faces(templV, X, F)};
+}
+
+// Area-weighted vertex normals of (X, F), unnormalized.
+Eigen::MatrixXd vertex_normals(const Eigen::MatrixXd& X, const Eigen::MatrixXi& F) {
+  Eigen::MatrixXd N = Eigen::MatrixXd::Zero(X.rows(), 3);
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    const Eigen::RowVector3d a = X.row(F(f, 0)), b = X.row(F(f, 1)), c = X.row(F(f, 2));
+    const Eigen::RowVector3d n = (b - a).cross(c - a);
+    for (int k = 0; k < 3; ++k) N.row(F(f, k)) += n;
+  }
+  return N;
+}
+
+// Writes the mirror image of each vertex of `moved` about x = 0 onto its partner (mirror: empty, or the
+// template's vertex map), so the mesh stays exactly symmetric; vertices mapped to themselves go onto x = 0.
+void mirror_back(const std::vector<int>& moved, const Eigen::VectorXi& mirror, Eigen::MatrixXd& X) {
+  if (mirror.size() != X.rows()) return;
+  for (int v : moved) {
+    const int m = mirror[v];
+    if (m == v) {
+      X(v, 0) = 0;
+    } else if (m > v) {
+      X.row(m) = X.row(v);
+      X(m, 0) = -X(v, 0);
+    }
+  }
+}
+
+// One Jacobi umbrella pass: each vertex of `moved` goes the fraction t of the way to its neighbours' mean
+// (tangential: that vector less its component along N's row), the rest stay; mirror pairs then written
+// back as exact images about x = 0.
+Eigen::MatrixXd umbrella_pass(const Eigen::MatrixXd& X, const std::vector<std::vector<int>>& nbr,
+                              const std::vector<int>& moved, double t, const Eigen::MatrixXd* N,
+                              const Eigen::VectorXi& mirror) {
+  Eigen::MatrixXd next = X;
+  for (int v : moved) {
+    Eigen::RowVector3d u = Eigen::RowVector3d::Zero();
+    for (int w : nbr[v]) u += X.row(w);
+    u = u / static_cast<double>(nbr[v].size()) - X.row(v);
+    if (N) {
+      const double nn = N->row(v).squaredNorm();
+      if (nn > 0) u -= (u.dot(N->row(v)) / nn) * N->row(v);
+    }
+    next.row(v) = X.row(v) + t * u;
+  }
+  mirror_back(moved, mirror, next);
+  return next;
+}
+
+// Adam on the orientation barrier, moving only the vertices of `moved` (mirror images kept exact), with
+// learning rate lr, until fewer defects than `d` are left and no more self-intersections (checked every
+// 10 steps), or `steps` ran out. Returns whether it succeeded, with `next` and `e` the accepted mesh and
+// its defects.
+bool barrier_descent(const Eigen::MatrixXd& X, const Eigen::MatrixXi& F, const Eigen::MatrixXd& templV,
+                     const OrientationBarrier& barrier, const std::vector<int>& moved,
+                     const Eigen::VectorXi& mirror, double lr, int steps, const Defects& d, Eigen::MatrixXd& next,
+                     Defects& e) {
+  Eigen::MatrixXd Y = X, G(X.rows(), 3), g = Eigen::MatrixXd::Zero(X.rows(), 3);
+  Adam adam(0.9, 0.999);
+  for (int it = 1; it <= steps; ++it) {
+    G.setZero();
+    barrier.accumulate(Y, 1.0, &G);
+    for (int v : moved) g.row(v) = G.row(v);
+    adam.step(Y, g, lr);
+    mirror_back(moved, mirror, Y);
+    if (it % 10 == 0) {
+      Defects c = find_defects(Y, F, templV);
+      if (c.count() < d.count() && c.pairs.size() <= d.pairs.size()) {
+        next = std::move(Y), e = std::move(c);
+        return true;
+      }
+    }
+  }
+  return false;
+}
+
+}  // namespace
 
 UntangleResult untangle(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Eigen::MatrixXd& templV,
                         const Eigen::VectorXi& mirror, const UntangleOptions& o, Eigen::MatrixXd& out) {
@@ -17,65 +110,91 @@ UntangleResult untangle(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, cons
     throw Error("untangle: F must be m×3 with indices into V");
   if (mirror.size() != 0 && (mirror.size() != n || mirror.minCoeff() < 0 || mirror.maxCoeff() >= n))
     throw Error("untangle: mirror must be empty or one entry in [0, n) per vertex");
-  if (o.rounds < 0 || o.ring < 0 || o.grow_every < 0 || (o.rounds > 0 && o.grow_every == 0) ||
-      !(o.step > 0 && o.step <= 1) || o.smooth_iterations < 1)
-    throw Error("untangle: need rounds, ring ≥ 0, grow_every ≥ 1, step in (0, 1], smooth_iterations ≥ 1");
+  if (o.rounds < 0 || o.ring < 0 || o.barrier_steps < 0 || !(o.barrier_margin >= 0 && o.barrier_margin < 1) ||
+      !(o.min_step > 0 && o.min_step <= 1) || !(o.step > 0 && o.step <= 1))
+    throw Error(
+        "untangle: need rounds, ring, barrier_steps ≥ 0, barrier_margin in [0, 1), min_step and step in (0, 1]");
   std::vector<std::vector<int>> nbr(n);
   for (Eigen::Index f = 0; f < F.rows(); ++f)
     for (int k = 0; k < 3; ++k) nbr[F(f, k)].push_back(F(f, (k + 1) % 3));  // each edge once per side
+  std::vector<double> fractions;
+  for (double t = o.min_step; t < 1; t *= 2) fractions.push_back(t);
+  fractions.push_back(1.0);
+
+  double h = 0;
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) h += (V.row(F(f, k)) - V.row(F(f, (k + 1) % 3))).norm();
+  h /= std::max<double>(1, 3.0 * static_cast<double>(F.rows()));
+  const OrientationBarrier barrier(templV, F, o.barrier_margin, 1e-3 * h * h);
   out = V;
   UntangleResult r;
-  std::vector<char> ever(n, 0);
-  for (int round = 0;; ++round) {
-    const std::vector<std::array<int, 2>> pairs = self_intersecting_pairs(out, F);
-    const std::vector<int> flipped = flipped_faces(templV, out, F);
-    if (round == 0)
-      r.self_intersections_before = static_cast<int>(pairs.size()),
-      r.flipped_before = static_cast<int>(flipped.size());
-    r.self_intersections = static_cast<int>(pairs.size());
-    r.flipped = static_cast<int>(flipped.size());
-    if ((pairs.empty() && flipped.empty()) || round >= o.rounds) break;
+  Defects d = find_defects(out, F, templV);
+  r.self_intersections_before = static_cast<int>(d.pairs.size());
+  r.flipped_before = static_cast<int>(d.flipped.size());
+  std::vector<char> offending(F.rows(), 0);
+  for (int round = 0; d.count() > 0 && round < o.rounds; ++round) {
     std::vector<char> in(n, 0);
     const auto add_face = [&](int f) {
+      offending[f] = 1;
       for (int k = 0; k < 3; ++k) in[F(f, k)] = 1;
     };
-    for (const auto& p : pairs) add_face(p[0]), add_face(p[1]);
-    for (int f : flipped) add_face(f);
-    for (int g = 0; g < o.ring + round / o.grow_every; ++g) {
+    for (const auto& p : d.pairs) add_face(p[0]), add_face(p[1]);
+    for (int f : d.flipped) add_face(f);
+    for (int g = 0; g < o.ring + r.stalls; ++g) {
       const std::vector<char> seed = in;
       for (Eigen::Index v = 0; v < n; ++v)
         if (seed[v])
-          for (int u : nbr[v]) in[u] = 1;
+          for (int w : nbr[v]) in[w] = 1;
     }
     if (mirror.size() == n)
       for (Eigen::Index v = 0; v < n; ++v)
         if (in[v]) in[mirror[v]] = 1;
     std::vector<int> moved;
     for (Eigen::Index v = 0; v < n; ++v)
-      if (in[v]) moved.push_back(static_cast<int>(v)), ever[v] = 1;
-    Eigen::MatrixXd next = out;
-    for (int it = 0; it < o.smooth_iterations; ++it) {
-      for (int v : moved) {
-        Eigen::RowVector3d mean = Eigen::RowVector3d::Zero();
-        for (int u : nbr[v]) mean += out.row(u);
-        mean /= static_cast<double>(nbr[v].size());
-        next.row(v) = out.row(v) + o.step * (mean - out.row(v));
-      }
-      if (mirror.size() == n)
-        for (int v : moved) {
-          const int m = mirror[v];
-          if (m == v) {
-            next(v, 0) = 0;
-          } else if (m > v) {
-            next.row(m) = next.row(v);
-            next(m, 0) = -next(v, 0);
+      if (in[v]) moved.push_back(static_cast<int>(v));
+    // The smallest move that removes a defect: the barrier before the umbrella, tangential before full,
+    // short before long.
+    bool accepted = false;
+    if (!d.flipped.empty()) {
+      Eigen::MatrixXd next;
+      Defects e;
+      for (double lr : {0.01, 0.03, 0.1})  // × the mean edge length
+        if (barrier_descent(out, F, templV, barrier, moved, mirror, lr * h, o.barrier_steps, d, next, e)) {
+          out = std::move(next), d = std::move(e), accepted = true;
+          break;
+        }
+    }
+    if (!accepted) {
+      const Eigen::MatrixXd N = vertex_normals(out, F);
+      for (const Eigen::MatrixXd* normals : {&N, static_cast<const Eigen::MatrixXd*>(nullptr)}) {
+        for (double t : fractions) {
+          Eigen::MatrixXd next = umbrella_pass(out, nbr, moved, t, normals, mirror);
+          Defects e = find_defects(next, F, templV);
+          if (e.count() < d.count()) {
+            out = std::move(next), d = std::move(e), accepted = true;
+            break;
           }
         }
-      out = next;
+        if (accepted) break;
+      }
+    }
+    if (!accepted) {
+      ++r.stalls;
+      out = umbrella_pass(out, nbr, moved, o.step, nullptr, mirror);
+      d = find_defects(out, F, templV);
     }
     ++r.rounds;
   }
-  r.moved_vertices = static_cast<int>(std::count(ever.begin(), ever.end(), 1));
+  for (int f : d.flipped) offending[f] = 1;
+  for (const auto& p : d.pairs) offending[p[0]] = offending[p[1]] = 1;
+  r.self_intersections = static_cast<int>(d.pairs.size());
+  r.flipped = static_cast<int>(d.flipped.size());
+  r.faces = static_cast<int>(std::count(offending.begin(), offending.end(), 1));
+  for (Eigen::Index v = 0; v < n; ++v)
+    if (out.row(v) != V.row(v)) {
+      ++r.moved_vertices;
+      r.max_displacement = std::max(r.max_displacement, (out.row(v) - V.row(v)).norm());
+    }
   return r;
 }
 

@@ -41,7 +41,8 @@ ConversionRecord make_conversion_record(const std::string& input, const std::str
                r.cad_mirror_iou,
                r.flipped_before_repair,
                r.repair_steps,
-               r.mirror_plane};
+               r.mirror_plane,
+               r.untangle};
   return c;
 }
 

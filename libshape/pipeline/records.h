@@ -25,6 +25,7 @@
 #include "libshape/cluster/cluster_options_json.h"
 #include "libshape/core/json_util.h"
 #include "libshape/deform/deform_options_json.h"
+#include "libshape/deform/untangle.h"
 #include "libshape/eval/eval_json.h"
 #include "libshape/landmarks/keypoint_semantics.h"
 #include "libshape/landmarks/keypoints3d.h"
@@ -47,6 +48,10 @@ struct ConversionLosses {
 };
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ConversionLosses, neg_iou, laplacian, flatten, surface, total)
 
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(UntangleResult, self_intersections_before, flipped_before,
+                                   self_intersections, flipped, rounds, stalls, faces, moved_vertices,
+                                   max_displacement)
+
 struct ConversionQuality {
   double train_iou = 0;  // DeformResult::train_iou
   bool closed = false;
@@ -59,10 +64,13 @@ struct ConversionQuality {
   // DeformResult::mirror_plane: the plane mirrored about, the box centre and the CAD's asymmetry figures
   // (mesh/sagittal_plane.h); null when the conversion was not symmetric.
   std::optional<SagittalPlane> mirror_plane;
+  // DeformResult::untangle: the final repair (deform/untangle.h), what it found and did, max_displacement
+  // in metres; its self_intersections and flipped are the mesh's (= self_intersections, flipped_faces).
+  UntangleResult final_repair;
 };
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ConversionQuality, train_iou, closed, genus, flipped_faces,
                                    self_intersections, cad_mirror_iou, flipped_before_repair, repair_steps,
-                                   mirror_plane)
+                                   mirror_plane, final_repair)
 
 struct ConversionRecord {
   std::string input;           // the CAD file
