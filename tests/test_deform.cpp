@@ -736,6 +736,8 @@ TEST(Untangle, LeavesACleanMeshBitForBit) {
     EXPECT_EQ(r.faces, 0);
     EXPECT_EQ(r.moved_vertices, 0);
     EXPECT_EQ(r.max_displacement, 0);
+    EXPECT_EQ(shape::describe_repair(r), "");  // nothing to say in the log
+    EXPECT_EQ(shape::untangle_warning(r), "");
   }
 }
 
@@ -828,6 +830,16 @@ TEST(Untangle, RemovesAPushedThroughVertexAndKeepsTheMirror) {
   expect_mirror_symmetric(out, mirror);
   EXPECT_GT(r.moved_vertices, 2);
   EXPECT_LT(r.moved_vertices, T.rows() / 4);
+  EXPECT_NE(shape::describe_repair(r).find("vertices moved"), std::string::npos);
+  EXPECT_EQ(shape::untangle_warning(r), "");
+  // Stopped early: the log says loudly what is left.
+  shape::UntangleOptions one;
+  one.rounds = 1;
+  const auto left = shape::untangle(V, F, T, mirror, one, out);
+  ASSERT_FALSE(left.clean());
+  const std::string warning = shape::untangle_warning(left);
+  EXPECT_NE(warning.find("NOT clean"), std::string::npos) << warning;
+  EXPECT_NE(warning.find(std::to_string(left.flipped) + " flipped faces"), std::string::npos) << warning;
   EXPECT_THROW(shape::untangle(V.topRows(10), F, T, none, {}, out), shape::Error);
   EXPECT_THROW(shape::untangle(V, F, T, mirror.head(5), {}, out), shape::Error);
   shape::UntangleOptions o;

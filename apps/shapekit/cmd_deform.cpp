@@ -1,7 +1,6 @@
 // shapekit deform --cad FILE_OR_DIR... --out DIR [...]: converts CAD models to the template's topology
 // (libshape/deform/deform_to_template.h), one car per thread, writing DIR/<stem>.obj and DIR/<stem>.json.
 #include <algorithm>
-#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -51,23 +50,6 @@ struct Options {
   bool reference = false, no_symmetry = false, full_surface_queries = false;
   shape::PrepareOptions prepare;
 };
-
-// The log's word on the final repair (deform/untangle.h): nothing when there was nothing to repair, what
-// it did otherwise, and a warning when the mesh is still not clean (never silent).
-std::string final_repair_note(const shape::UntangleResult& u) {
-  if (u.self_intersections_before == 0 && u.flipped_before == 0) return "";
-  char buf[256];
-  std::snprintf(buf, sizeof buf,
-                "\n      final repair: %d flipped faces, %d self-intersecting pairs -> %d, %d (%d faces, %d "
-                "vertices moved, at most %.4f m, %d rounds)",
-                u.flipped_before, u.self_intersections_before, u.flipped, u.self_intersections, u.faces,
-                u.moved_vertices, u.max_displacement, u.rounds);
-  std::string note = buf;
-  if (!u.clean())
-    note += "\n      WARNING: the embedding is NOT clean: " + std::to_string(u.flipped) + " flipped faces, " +
-            std::to_string(u.self_intersections) + " self-intersecting pairs left (--untangle-rounds)";
-  return note;
-}
 
 shape::DeformOptions make_options(const Options& o) {
   shape::DeformOptions d = shape::rescale_schedule(
@@ -310,7 +292,9 @@ shapekit::Command cmd(
                           j.seconds, j.cpu_seconds, j.quality.flipped_faces, j.quality.self_intersections);
             line = buf;
             line += "\n      frame: " + shape::describe(j.preparation.frame);
-            line += final_repair_note(j.quality.final_repair);
+            for (const std::string& note : {shape::describe_repair(j.quality.final_repair),
+                                             shape::untangle_warning(j.quality.final_repair)})
+              if (!note.empty()) line += "\n      " + note;
             if (j.quality.mirror_plane) {
               const std::string warning = shape::asymmetry_warning(*j.quality.mirror_plane);
               if (!warning.empty()) line += "\n      " + warning;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cstdio>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -196,6 +197,23 @@ UntangleResult untangle(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, cons
       r.max_displacement = std::max(r.max_displacement, (out.row(v) - V.row(v)).norm());
     }
   return r;
+}
+
+std::string describe_repair(const UntangleResult& r) {
+  if (r.self_intersections_before == 0 && r.flipped_before == 0) return "";
+  char buf[256];
+  std::snprintf(buf, sizeof buf,
+                "final repair: %d flipped faces, %d self-intersecting pairs -> %d, %d (%d faces, %d vertices "
+                "moved, at most %.4f m, %d rounds)",
+                r.flipped_before, r.self_intersections_before, r.flipped, r.self_intersections, r.faces,
+                r.moved_vertices, r.max_displacement, r.rounds);
+  return buf;
+}
+
+std::string untangle_warning(const UntangleResult& r) {
+  if (r.clean()) return "";
+  return "WARNING: the embedding is NOT clean: " + std::to_string(r.flipped) + " flipped faces, " +
+         std::to_string(r.self_intersections) + " self-intersecting pairs left after the final repair";
 }
 
 }  // namespace shape

@@ -17,6 +17,8 @@
 //   3. none did (a stall): the full umbrella step at `step`, and the ring grows by one for the rounds after.
 // Rounds stop once none is left, or after `rounds`; the result says whether the mesh is clean. A mesh
 // without a defect is returned unchanged, bit for bit.
+#include <string>
+
 #include <Eigen/Core>
 
 namespace shape {
@@ -54,5 +56,12 @@ struct UntangleResult {
 // face is degenerate (as OrientationBarrier), or as self_intersecting_pairs does (F not a manifold).
 UntangleResult untangle(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Eigen::MatrixXd& templV,
                         const Eigen::VectorXi& mirror, const UntangleOptions& options, Eigen::MatrixXd& out);
+
+// The log's words on a repair: "" when there was nothing to repair, else what it found and did (lengths
+// in the result's units, written as metres: DeformResult::untangle's). Never throws beyond std::bad_alloc.
+std::string describe_repair(const UntangleResult& r);
+
+// "" when r is clean, else a warning naming what is left, so that no mesh stays unclean silently.
+std::string untangle_warning(const UntangleResult& r);
 
 }  // namespace shape
