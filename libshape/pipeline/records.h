@@ -65,7 +65,8 @@ struct ConversionQuality {
   // (mesh/sagittal_plane.h); null when the conversion was not symmetric.
   std::optional<SagittalPlane> mirror_plane;
   // DeformResult::untangle: the final repair (deform/untangle.h), what it found and did, max_displacement
-  // in metres; its self_intersections and flipped are the mesh's (= self_intersections, flipped_faces).
+  // in metres; its self_intersections and flipped are what it left, counted where it ran (the normalized
+  // frame), flipped_faces and self_intersections above those of the mesh as written.
   UntangleResult final_repair;
 };
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ConversionQuality, train_iou, closed, genus, flipped_faces,
