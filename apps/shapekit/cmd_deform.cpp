@@ -243,8 +243,9 @@ shapekit::Command cmd(
                      "half field of view of the --thin-views in degrees (default 30)")
           ->check(shapekit::finite_range(0.01, 89.99));
       app.add_option("--untangle-rounds", o->untangle_rounds,
-                     "rounds of local smoothing removing flipped faces and self-intersections left after the "
-                     "orientation repair (0: none, the default; costs IoU on thin parts, docs/conversion.md)")
+                     "rounds of the final repair (local untangling) removing flipped faces and "
+                     "self-intersections left after the orientation repair (0: none; default 60; "
+                     "docs/conversion.md, \"Final repair\")")
           ->check(shapekit::int_range(0, 100000));
       app.add_option(
           "--cameras", o->cameras,
@@ -291,6 +292,9 @@ shapekit::Command cmd(
                           j.seconds, j.cpu_seconds, j.quality.flipped_faces, j.quality.self_intersections);
             line = buf;
             line += "\n      frame: " + shape::describe(j.preparation.frame);
+            for (const std::string& note : {shape::describe_repair(j.quality.final_repair),
+                                             shape::untangle_warning(j.quality.final_repair)})
+              if (!note.empty()) line += "\n      " + note;
             if (j.quality.mirror_plane) {
               const std::string warning = shape::asymmetry_warning(*j.quality.mirror_plane);
               if (!warning.empty()) line += "\n      " + warning;
