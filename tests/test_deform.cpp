@@ -21,6 +21,7 @@
 #include "libshape/deform/shrink_wrap.h"
 #include "libshape/deform/surface_attraction.h"
 #include "libshape/deform/untangle.h"
+#include "libshape/deform/view_selection.h"
 #include "libshape/deform/vertex_parametrization.h"
 #include "libshape/eval/mesh_quality.h"
 #include "libshape/eval/point_mesh_distance.h"
@@ -680,6 +681,53 @@ TEST(DeformToTemplate, ThinStagesRunOnlyOnThinParts) {
   thin.thin_stages = {{64, 1e-4, 10}};
   thin.thin_viewing_angle_deg = 90;
   EXPECT_THROW(shape::deform_to_template(B, BF, T, TF, thin), shape::Error);
+}
+
+TEST(ViewSelection, HardestViewsAndTheStepsMix) {
+  EXPECT_EQ(shape::hardest_views({0.9, 0.2, 0.5, 0.2, 0.1}, 3), (std::vector<int>{4, 1, 3}));
+  EXPECT_EQ(shape::hardest_views({0.9, 0.2}, 5), (std::vector<int>{1, 0}));
+  EXPECT_TRUE(shape::hardest_views({0.9, 0.2}, 0).empty());
+  EXPECT_THROW(shape::hardest_views({0.9}, -1), shape::Error);
+  EXPECT_THROW(shape::hardest_views({std::nan("")}, 1), shape::Error);
+  EXPECT_EQ(shape::mix_views({4, 1}, {1, 7, 4, 2, 9}, 4), (std::vector<int>{4, 1, 7, 2}));
+  EXPECT_EQ(shape::mix_views({4}, {4}, 3), (std::vector<int>{4}));
+  EXPECT_THROW(shape::mix_views({4, 1}, {7}, 1), shape::Error);
+  EXPECT_THROW(shape::validate_hard_view_options({-1, 0.5}), shape::Error);
+  EXPECT_THROW(shape::validate_hard_view_options({10, 0}), shape::Error);
+  EXPECT_THROW(shape::validate_hard_view_options({10, 1.5}), shape::Error);
+  EXPECT_NO_THROW(shape::validate_hard_view_options({10, 1}));
+}
+
+TEST(DeformToTemplate, HardViewMiningOnlyInThinStagesAndDeterministic) {
+  Eigen::MatrixXd T;
+  Eigen::MatrixXi TF;
+  shape::load_template("", T, TF);
+  auto o = one_stage_options();
+  o.repeat_below_iou = 0.95;
+  o.max_stage_repeats = 0;
+  o.thin_stages = {{64, 2.5e-5, 20}};
+  const auto air = shape::make_thin_part_shapes()[0];
+  const auto plain = shape::deform_to_template(air.V, air.F, T, TF, o);
+  ASSERT_TRUE(plain.thin_parts);
+  auto mined = o;
+  mined.thin_hard_views = {5, 0.5};
+  const auto a = shape::deform_to_template(air.V, air.F, T, TF, mined);
+  const auto b = shape::deform_to_template(air.V, air.F, T, TF, mined);
+  EXPECT_EQ(a.V, b.V);  // deterministic
+  EXPECT_EQ(a.stage_steps, plain.stage_steps);
+  EXPECT_EQ(a.stage_iou.front(), plain.stage_iou.front());  // the schedule's stage is not mined
+  EXPECT_GT((a.V - plain.V).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_TRUE(a.V.allFinite());
+  // Every view mined (share 1) differs again; a box (no thin parts) is untouched by mining.
+  mined.thin_hard_views.share = 1;
+  EXPECT_GT((shape::deform_to_template(air.V, air.F, T, TF, mined).V - a.V).cwiseAbs().maxCoeff(), 1e-6);
+  Eigen::MatrixXd B;
+  Eigen::MatrixXi BF;
+  box({0.9, 0.6, 2.0}, B, BF);
+  o.repeat_below_iou = mined.repeat_below_iou = 0.5;
+  EXPECT_EQ(shape::deform_to_template(B, BF, T, TF, mined).V, shape::deform_to_template(B, BF, T, TF, o).V);
+  mined.thin_hard_views.share = 0;
+  EXPECT_THROW(shape::deform_to_template(B, BF, T, TF, mined), shape::Error);
 }
 
 TEST(Untangle, RemovesAPushedThroughVertexAndLeavesTheRestAlone) {

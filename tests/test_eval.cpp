@@ -12,11 +12,13 @@
 #include <nlohmann/json.hpp>
 
 #include "libshape/core/error.h"
+#include "libshape/eval/eval_json.h"
 #include "libshape/eval/evaluate_conversion.h"
 #include "libshape/eval/evaluate_set.h"
 #include "libshape/eval/match_meshes.h"
 #include "libshape/eval/mesh_quality.h"
 #include "libshape/eval/point_mesh_distance.h"
+#include "libshape/eval/view_iou.h"
 #include "libshape/io/read_mesh.h"
 #include "libshape/io/write_mesh.h"
 #include "libshape/mesh/closest_point_tree.h"
@@ -319,6 +321,79 @@ TEST(EvaluateConversion, ShiftedCopyLosesIoU) {
   EXPECT_GT(e.chamfer, 0.01);
 }
 
+TEST(ViewIoU, AnglesSharesAndRecord) {
+  // Eyes around a centre c in SoftRas's angles: behind (−z) is azimuth 0, the sides ±90, the front 180.
+  const Eigen::Vector3d c(1, 2, 3);
+  const std::vector<Eigen::Vector3d> dirs = {{0, 0, -2}, {2, 0, 0}, {-2, 0, 0}, {0, 0, 2}, {0, 2, 0}, {1, -1, -1}};
+  std::vector<shape::Camera> cams(dirs.size());
+  std::vector<shape::SilhouetteOverlap> overlaps(dirs.size());
+  for (size_t v = 0; v < dirs.size(); ++v) {
+    cams[v].eye = c + dirs[v];
+    overlaps[v] = {static_cast<long>(50 + v), static_cast<long>(10 * v), 7};
+  }
+  const auto w = shape::view_ious(cams, c, overlaps);
+  ASSERT_EQ(w.size(), dirs.size());
+  const double az[] = {0, 90, -90, 180, 0, 45};
+  const double el[] = {0, 0, 0, 0, 90, -35.264389682754654};
+  for (size_t v = 0; v < w.size(); ++v) {
+    EXPECT_EQ(w[v].view, static_cast<int>(v));
+    EXPECT_NEAR(w[v].azimuth_deg, az[v], 1e-9) << v;
+    EXPECT_NEAR(w[v].elevation_deg, el[v], 1e-9) << v;
+    const long n = overlaps[v].both + overlaps[v].only_a + overlaps[v].only_b;
+    EXPECT_EQ(w[v].union_pixels, n);
+    EXPECT_DOUBLE_EQ(w[v].iou, static_cast<double>(overlaps[v].both) / n);
+    EXPECT_DOUBLE_EQ(w[v].false_positive_share, static_cast<double>(overlaps[v].only_a) / n);
+    EXPECT_DOUBLE_EQ(w[v].false_negative_share, 7.0 / n);
+  }
+  // The record: JSON with the field names, read back to the same values.
+  const nlohmann::json j = w[5];
+  EXPECT_EQ(j.at("false_positive_share"), w[5].false_positive_share);
+  const auto back = j.get<shape::ViewIoU>();
+  EXPECT_EQ(back.view, 5);
+  EXPECT_EQ(back.azimuth_deg, w[5].azimuth_deg);
+  EXPECT_EQ(back.union_pixels, w[5].union_pixels);
+  EXPECT_THROW(j.at("iou").get<shape::ViewIoU>(), nlohmann::json::exception);
+  // Bad input.
+  overlaps.pop_back();
+  EXPECT_THROW(shape::view_ious(cams, c, overlaps), shape::Error);
+  overlaps.push_back({});
+  EXPECT_THROW(shape::view_ious(cams, c, overlaps), shape::Error);  // a view covering no pixel
+  overlaps.back() = {1, 0, 0};
+  cams.back().eye = c;
+  EXPECT_THROW(shape::view_ious(cams, c, overlaps), shape::Error);  // an eye at the centre
+}
+
+TEST(EvaluateConversion, PerViewRecordsSayTooFatOrMissing) {
+  MatrixXd V;
+  MatrixXi F;
+  ellipsoid(V, F);
+  const shape::EvalOptions o = quick_options();
+  std::vector<shape::ViewIoU> views = {shape::ViewIoU{}};  // overwritten
+  // A mesh inside the CAD misses pixels only (false negatives), one around it only adds them.
+  const shape::ShapeEval thin = shape::evaluate_conversion(V, F, 0.9 * V, F, o, &views);
+  ASSERT_EQ(views.size(), static_cast<size_t>(o.views));
+  double sum = 0, worst = 1;
+  for (const auto& w : views) {
+    EXPECT_EQ(w.false_positive_share, 0.0);
+    EXPECT_GT(w.false_negative_share, 0.0);
+    EXPECT_NEAR(w.iou + w.false_positive_share + w.false_negative_share, 1.0, 1e-12);
+    sum += w.iou, worst = std::min(worst, w.iou);
+  }
+  EXPECT_DOUBLE_EQ(thin.iou, sum / views.size());
+  EXPECT_EQ(thin.iou_min, worst);
+  const shape::ShapeEval fat = shape::evaluate_conversion(V, F, 1.1 * V, F, o, &views);
+  for (const auto& w : views) {
+    EXPECT_GT(w.false_positive_share, 0.0);
+    EXPECT_EQ(w.false_negative_share, 0.0);
+  }
+  // Without the output, the same figures.
+  EXPECT_EQ(shape::evaluate_conversion(V, F, 1.1 * V, F, o).iou, fat.iou);
+  // The directions are those of the evaluation's cameras.
+  const auto cams = shape::cameras_around(shape::cad_framing(V, F), o.views, o);
+  const Eigen::Vector3d d = (cams[3].eye - shape::cad_framing(V, F).centre).normalized();
+  EXPECT_NEAR(std::sin(views[3].elevation_deg * M_PI / 180), d.y(), 1e-12);
+}
+
 TEST(EvaluateConversion, OffsetSphereGivesTheOffset) {
   MatrixXd V;
   MatrixXi F;
@@ -453,6 +528,41 @@ TEST(EvaluatePairs, FailuresStayPerCarAndSummaryUsesTheRest) {
   EXPECT_EQ(s.failed, 1);
   EXPECT_EQ(s.mean.iou, 1.0);
   EXPECT_THROW(shape::evaluate_pairs(pairs, 0.0, quick_options()), shape::Error);
+  // Per-view records only when asked for, and only for the cars evaluated.
+  EXPECT_TRUE(cars[0].views.empty());
+  const auto per_view = shape::evaluate_pairs(pairs, 2.0, quick_options(), 2, {}, true);
+  ASSERT_EQ(per_view[0].views.size(), static_cast<size_t>(quick_options().views));
+  EXPECT_EQ(per_view[0].views[0].iou, 1.0);
+  EXPECT_TRUE(per_view[1].views.empty());
+  EXPECT_EQ(per_view[2].result->iou, cars[2].result->iou);
+}
+
+TEST(EvalCli, PerViewRecordsInTheJson) {
+  shape::test::TempDir dir("eval-per-view");
+  MatrixXd V;
+  MatrixXi F;
+  ellipsoid(V, F, 6);
+  fs::create_directory(dir / "cad");
+  fs::create_directory(dir / "meshes");
+  shape::write_obj(dir / "cad" / "alpha.obj", V, F);
+  shape::write_obj(dir / "meshes" / "alpha.obj", 0.9 * V, F);
+  const std::string args = "eval --cad '" + (dir / "cad").string() + "' --meshes '" + (dir / "meshes").string() +
+                           "' --views 12 --samples 500 --json '" + (dir / "e.json").string() + "'";
+  auto r = shape::test::run_cli(args);
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_FALSE(nlohmann::json::parse(std::ifstream(dir / "e.json"))["cars"][0].contains("views"));
+  r = shape::test::run_cli(args + " --per-view");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("false-negative share"), std::string::npos) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(std::ifstream(dir / "e.json"));
+  const auto views = j["cars"][0]["views"].get<std::vector<shape::ViewIoU>>();
+  ASSERT_EQ(views.size(), 12u);
+  double sum = 0;
+  for (const auto& w : views) {
+    sum += w.iou;
+    EXPECT_EQ(w.false_positive_share, 0.0);
+  }
+  EXPECT_NEAR(sum / 12, j["cars"][0]["result"]["iou"].get<double>(), 1e-12);
 }
 
 TEST(EvaluatePairs, FlippedFacesAgainstATemplate) {

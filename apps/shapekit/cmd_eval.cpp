@@ -1,6 +1,7 @@
 // shapekit eval --cad DIR --meshes DIR [--scale S] [--pattern GLOB] [--models CSV] [--template FILE]
-// [--json FILE]: compares converted meshes with their CAD models (libshape/eval/evaluate_set.h) and prints a
+// [--json FILE] [--per-view]: compares converted meshes with their CAD models (libshape/eval/evaluate_set.h) and prints a
 // per-car table and the set's mean and median.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -23,6 +24,7 @@ struct Options {
   std::string cad, meshes, pattern = "*.obj", models, template_path, json;
   double scale = 1.0;
   int threads = 0;
+  bool per_view = false;
   shape::EvalOptions eval;
 };
 
@@ -41,6 +43,20 @@ std::string row(const std::string& name, const shape::ShapeEval& e, bool counts)
   return line;
 }
 
+// The worst views of a car and its mean pixel shares lost each way, so that the table says where IoU goes.
+void print_views(const std::string& name, std::vector<shape::ViewIoU> views) {
+  if (views.empty()) return;
+  double fp = 0, fn = 0;
+  for (const auto& w : views) fp += w.false_positive_share, fn += w.false_negative_share;
+  std::printf("%s: mean over %zu views: false-positive share %.4f, false-negative share %.4f; worst views:\n",
+              name.c_str(), views.size(), fp / views.size(), fn / views.size());
+  std::stable_sort(views.begin(), views.end(), [](const auto& a, const auto& b) { return a.iou < b.iou; });
+  for (size_t k = 0; k < std::min<size_t>(5, views.size()); ++k)
+    std::printf("  view %3d  azimuth %7.1f  elevation %6.1f  IoU %.4f  FP %.4f  FN %.4f\n", views[k].view,
+                views[k].azimuth_deg, views[k].elevation_deg, views[k].iou, views[k].false_positive_share,
+                views[k].false_negative_share);
+}
+
 void print_list(const char* what, const std::vector<std::string>& items) {
   if (items.empty()) return;
   std::cout << what << " (" << items.size() << "):";
@@ -54,7 +70,7 @@ int run(const Options& o) {
   if (!o.json.empty()) shape::check_writable_file(o.json);
   const shape::MeshMatch match = shape::match_meshes(o.cad, o.meshes, o.pattern, o.models);
   const std::vector<shape::CarEvaluation> cars =
-      shape::evaluate_pairs(match.pairs, o.scale, o.eval, o.threads, o.template_path);
+      shape::evaluate_pairs(match.pairs, o.scale, o.eval, o.threads, o.template_path, o.per_view);
   shape::EvalSummary summary = shape::summarize(cars);
   summary.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
@@ -77,6 +93,7 @@ int run(const Options& o) {
       "%d evaluated, %d failed, %zu CAD models without a mesh, %zu meshes without a CAD model; %.1f s wall\n",
       summary.evaluated, summary.failed, match.missing_meshes.size(), match.missing_cad.size(),
       summary.wall_seconds);
+  for (const auto& c : cars) print_views(c.pair.name, c.views);
   print_list("CAD models without a mesh", match.missing_meshes);
   print_list("meshes without a CAD model", match.missing_cad);
 
@@ -97,6 +114,7 @@ int run(const Options& o) {
         car["result"] = nlohmann::json(*c.result);
       else
         car["error"] = c.error;
+      if (o.per_view && c.result) car["views"] = c.views;
       j["cars"].push_back(car);
     }
     j["summary"] = shape::to_json(summary);
@@ -133,6 +151,9 @@ shapekit::Command cmd(
           "count each mesh's faces flipped against this template (its faces must be the meshes' faces; "
           "`shapekit template --out FILE` writes the default one)");
       app.add_option("--json", o->json, "also write per-car figures and the summary to this JSON file");
+      app.add_flag("--per-view", o->per_view,
+                   "also give each view's IoU, direction and false-positive / false-negative pixel shares "
+                   "(the 5 worst views per car printed, all of them under each car's \"views\" in --json)");
       app.add_option("--threads", o->threads, "OpenMP threads over cars (0: all cores)")
           ->check(shapekit::int_range(0, 256));
       app.add_option("--views", o->eval.views, "IoU viewpoints (default 100)")

@@ -73,7 +73,7 @@ void validate_eval_options(const EvalOptions& o) {
 
 ShapeEval evaluate_conversion(const Eigen::MatrixXd& cadV, const Eigen::MatrixXi& cadF,
                               const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
-                              const EvalOptions& options) {
+                              const EvalOptions& options, std::vector<ViewIoU>* views) {
   const auto start = std::chrono::steady_clock::now();
   validate_eval_options(options);
   validate_mesh_data(cadV, cadF, "CAD mesh");
@@ -84,8 +84,13 @@ ShapeEval evaluate_conversion(const Eigen::MatrixXd& cadV, const Eigen::MatrixXi
   const double radius = framing.radius;
 
   ShapeEval r;
-  const std::vector<double> ious =
-      silhouette_ious(V, F, cadV, cadF, cameras_around(framing, options.views, options), options.resolution);
+  const std::vector<Camera> iou_cameras = cameras_around(framing, options.views, options);
+  const std::vector<SilhouetteOverlap> overlaps =
+      silhouette_overlaps(V, F, cadV, cadF, iou_cameras, options.resolution);
+  const std::vector<ViewIoU> per_view = view_ious(iou_cameras, centre, overlaps);
+  std::vector<double> ious;
+  for (const ViewIoU& w : per_view) ious.push_back(w.iou);
+  if (views) *views = per_view;
   r.iou = std::accumulate(ious.begin(), ious.end(), 0.0) / static_cast<double>(ious.size());
   r.iou_min = *std::min_element(ious.begin(), ious.end());
 

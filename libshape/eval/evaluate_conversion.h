@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 
 #include "libshape/core/camera.h"
+#include "libshape/eval/view_iou.h"
 
 namespace shape {
 
@@ -77,11 +78,12 @@ std::vector<Camera> cameras_around(const CadFraming& framing, int n, const EvalO
 void validate_eval_options(const EvalOptions& options);
 
 // Evaluates the converted mesh (V, F) against the CAD (cadV, cadF), both in the CAD's frame in metres.
-// Deterministic for given options (fixed seed; independent of the thread count).
+// Deterministic for given options (fixed seed; independent of the thread count). With `views` given, it is
+// overwritten with the silhouette IoU's record of each view (eval/view_iou.h), in camera order.
 // Throws shape::Error when either mesh is malformed (validate_mesh_data), an option is out of range, the
 // CAD's bounding box has zero extent or its faces no area, or a view sees neither mesh.
 ShapeEval evaluate_conversion(const Eigen::MatrixXd& cadV, const Eigen::MatrixXi& cadF,
                               const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
-                              const EvalOptions& options = {});
+                              const EvalOptions& options = {}, std::vector<ViewIoU>* views = nullptr);
 
 }  // namespace shape

@@ -43,7 +43,7 @@ nlohmann::json figures_json(const ShapeEval& e) {
 
 std::vector<CarEvaluation> evaluate_pairs(const std::vector<MeshPair>& pairs, double scale,
                                           const EvalOptions& options, int threads,
-                                          const std::filesystem::path& template_path) {
+                                          const std::filesystem::path& template_path, bool per_view) {
   if (!(scale > 0) || !std::isfinite(scale))
     throw Error("--scale must be positive and finite, got " + std::to_string(scale));
   if (threads < 0) throw Error("--threads must be non-negative, got " + std::to_string(threads));
@@ -70,7 +70,7 @@ std::vector<CarEvaluation> evaluate_pairs(const std::vector<MeshPair>& pairs, do
       if (check_flips && (V.rows() != templateV.rows() || F.rows() != templateF.rows() || F != templateF))
         throw Error("'" + pairs[i].mesh.string() + "': its faces are not the template's (" +
                     template_path.string() + "), so flipped faces cannot be counted");
-      cars[i].result = evaluate_conversion(cadV, cadF, V, F, options);
+      cars[i].result = evaluate_conversion(cadV, cadF, V, F, options, per_view ? &cars[i].views : nullptr);
       if (check_flips) cars[i].result->flipped_faces = count_flipped_faces(templateV, V, F);
     } catch (const std::exception& e) {
       cars[i].error = e.what();

@@ -17,6 +17,7 @@ struct CarEvaluation {
   MeshPair pair;
   std::optional<ShapeEval> result;  // empty when the car failed
   std::string error;                // why it failed (shape::Error's message)
+  std::vector<ViewIoU> views;       // per evaluation view (eval/view_iou.h) when asked for, else empty
 };
 
 struct EvalSummary {
@@ -35,11 +36,13 @@ struct EvalSummary {
 // and evaluates it (evaluate_conversion), cars spread over `threads` OpenMP threads (0: OpenMP's default).
 // With a template file (load_template), also counts each mesh's faces flipped against it; a mesh whose
 // faces differ from the template's then fails. A car whose files cannot be read or evaluated is reported in
-// its entry, the others go on. Results are in the order of `pairs` and do not depend on the thread count.
+// its entry, the others go on. With per_view, each evaluated car's `views` holds its per-view records.
+// Results are in the order of `pairs` and do not depend on the thread count.
 // Throws shape::Error when scale is not positive and finite, threads < 0, or the template cannot be loaded.
 std::vector<CarEvaluation> evaluate_pairs(const std::vector<MeshPair>& pairs, double scale,
                                           const EvalOptions& options, int threads = 0,
-                                          const std::filesystem::path& template_path = {});
+                                          const std::filesystem::path& template_path = {},
+                                          bool per_view = false);
 
 // Mean and median of every figure over the cars that were evaluated; wall_seconds is left to the caller.
 EvalSummary summarize(const std::vector<CarEvaluation>& cars);

@@ -7,16 +7,15 @@
 
 namespace shape {
 
-std::vector<double> silhouette_ious(const Eigen::MatrixXd& Va, const Eigen::MatrixXi& Fa,
-                                    const Eigen::MatrixXd& Vb, const Eigen::MatrixXi& Fb,
-                                    const std::vector<Camera>& cameras, int resolution) {
+std::vector<SilhouetteOverlap> silhouette_overlaps(const Eigen::MatrixXd& Va, const Eigen::MatrixXi& Fa,
+                                                   const Eigen::MatrixXd& Vb, const Eigen::MatrixXi& Fb,
+                                                   const std::vector<Camera>& cameras, int resolution) {
   if (resolution < 1)
     throw Error("silhouette_ious: resolution must be positive, got " + std::to_string(resolution));
   if (cameras.empty()) throw Error("silhouette_ious: no cameras");
   if (Va.cols() != 3 || Vb.cols() != 3) throw Error("silhouette_ious: vertices must be n×3");
   const int n = static_cast<int>(cameras.size());
-  std::vector<double> iou(cameras.size());
-  std::vector<int> empty_view(cameras.size(), 0);
+  std::vector<SilhouetteOverlap> overlap(cameras.size());
   std::string error;
 #pragma omp parallel for schedule(dynamic)
   for (int v = 0; v < n; ++v) {
@@ -25,16 +24,13 @@ std::vector<double> silhouette_ious(const Eigen::MatrixXd& Va, const Eigen::Matr
                                            resolution, resolution);
       const FaceBuffer b = rasterize_faces(project_to_pixels(Vb, cameras[v], resolution, resolution), Fb,
                                            resolution, resolution);
-      long both = 0, either = 0;
+      SilhouetteOverlap& o = overlap[v];
       for (size_t i = 0; i < a.face.size(); ++i) {
         const bool in_a = a.face[i] >= 0, in_b = b.face[i] >= 0;
-        both += in_a && in_b;
-        either += in_a || in_b;
+        o.both += in_a && in_b;
+        o.only_a += in_a && !in_b;
+        o.only_b += in_b && !in_a;
       }
-      if (either == 0)
-        empty_view[v] = 1;
-      else
-        iou[v] = static_cast<double>(both) / static_cast<double>(either);
     } catch (const Error& e) {
 #pragma omp critical(silhouette_ious_error)
       if (error.empty()) error = e.what();
@@ -42,8 +38,19 @@ std::vector<double> silhouette_ious(const Eigen::MatrixXd& Va, const Eigen::Matr
   }
   if (!error.empty()) throw Error(error);
   for (int v = 0; v < n; ++v)
-    if (empty_view[v])
+    if (overlap[v].both + overlap[v].only_a + overlap[v].only_b == 0)
       throw Error("silhouette_ious: neither mesh covers a pixel in view " + std::to_string(v));
+  return overlap;
+}
+
+std::vector<double> silhouette_ious(const Eigen::MatrixXd& Va, const Eigen::MatrixXi& Fa,
+                                    const Eigen::MatrixXd& Vb, const Eigen::MatrixXi& Fb,
+                                    const std::vector<Camera>& cameras, int resolution) {
+  const std::vector<SilhouetteOverlap> overlap = silhouette_overlaps(Va, Fa, Vb, Fb, cameras, resolution);
+  std::vector<double> iou(overlap.size());
+  for (size_t v = 0; v < overlap.size(); ++v)
+    iou[v] = static_cast<double>(overlap[v].both) /
+             static_cast<double>(overlap[v].both + overlap[v].only_a + overlap[v].only_b);
   return iou;
 }
 

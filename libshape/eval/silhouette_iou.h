@@ -9,6 +9,16 @@
 
 namespace shape {
 
+// Pixel counts of one view: covered by both meshes, by the first only, by the second only.
+struct SilhouetteOverlap {
+  long both = 0, only_a = 0, only_b = 0;
+};
+
+// For each camera, the pixel counts of silhouette_ious below (its preconditions and throws).
+std::vector<SilhouetteOverlap> silhouette_overlaps(const Eigen::MatrixXd& Va, const Eigen::MatrixXi& Fa,
+                                                   const Eigen::MatrixXd& Vb, const Eigen::MatrixXi& Fb,
+                                                   const std::vector<Camera>& cameras, int resolution);
+
 // For each camera, |A ∩ B| / |A ∪ B| over the pixels of a resolution×resolution image, where A and B are
 // the pixels whose centres the hard rasterizer (render/rasterize_faces.h) covers with a face of (Va, Fa)
 // and of (Vb, Fb). Both meshes must be in the same frame as the cameras; faces reaching behind a camera are
