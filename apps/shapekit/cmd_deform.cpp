@@ -41,7 +41,8 @@ struct Options {
   int views = 0, res = 0, iters = 0, threads = 2, views_per_iteration = -1, surface_views = 0,
       surface_res = 0, plateau_window = -1, surface_query_interval = 0, orientation_repair_rounds = -1,
       max_stage_repeats = -1, untangle_rounds = -1, completeness_samples = 0, completeness_stages = 0,
-      completeness_query_interval = 0, thin_views = -1, thin_hard_view_interval = -1;
+      completeness_query_interval = 0, thin_views = -1, thin_hard_view_interval = -1,
+      thin_horizon_views = -1;
   double surface_weight = -1, repeat_below_iou = -1, plateau_min_gain = -1, orientation_weight = -1,
          repeat_min_gain = -1, laplacian_weight = -1, flatten_weight = -1, thin_laplacian_weight = -1,
          thin_flatten_weight = -1, completeness_weight = -1, completeness_inside_weight = -1,
@@ -71,8 +72,9 @@ shape::DeformOptions make_options(const Options& o) {
   if (o.thin_views >= 0) d.thin_views = o.thin_views;
   if (o.thin_camera_distance > 0) d.thin_camera_distance = o.thin_camera_distance;
   if (o.thin_viewing_angle > 0) d.thin_viewing_angle_deg = o.thin_viewing_angle;
-  if (o.thin_hard_view_interval >= 0) d.thin_hard_views.interval = o.thin_hard_view_interval;
-  if (o.thin_hard_view_share > 0) d.thin_hard_views.share = o.thin_hard_view_share;
+  if (o.thin_hard_view_interval >= 0) d.thin_view_selection.hard_view_interval = o.thin_hard_view_interval;
+  if (o.thin_hard_view_share > 0) d.thin_view_selection.hard_view_share = o.thin_hard_view_share;
+  if (o.thin_horizon_views >= 0) d.thin_view_selection.horizon_views = o.thin_horizon_views;
   if (o.thin_stages == "none")
     d.thin_stages.clear();
   else if (!o.thin_stages.empty()) {
@@ -251,6 +253,10 @@ shapekit::Command cmd(
       app.add_option("--thin-hard-view-share", o->thin_hard_view_share,
                      "share of each step's views taken from the worst ranked (default 0.5)")
           ->check(shapekit::finite_range(0.001, 1.0));
+      app.add_option("--thin-horizon-views", o->thin_horizon_views,
+                     "add this many views at elevation 0 (edge-on to wings) to the --thin-stages' views "
+                     "(0: none)")
+          ->check(shapekit::int_range(0, 100000));
       app.add_option("--untangle-rounds", o->untangle_rounds,
                      "rounds of local smoothing removing flipped faces and self-intersections left after the "
                      "orientation repair (0: none, the default; costs IoU on thin parts, docs/conversion.md)")

@@ -119,7 +119,7 @@ void validate_deform_options(const DeformOptions& o) {
     throw Error(
         "deform: thin_views must be ≥ 0, thin_camera_distance positive and finite, "
         "thin_viewing_angle_deg in (0, 90)");
-  validate_hard_view_options(o.thin_hard_views);
+  validate_thin_view_selection(o.thin_view_selection);
   if (!(o.viewing_angle_deg > 0 && o.viewing_angle_deg < 90))
     throw Error("deform: viewing_angle_deg must be in (0, 90)");
   if (!std::isfinite(o.view_phase)) throw Error("deform: view_phase must be finite");
@@ -298,14 +298,14 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
     return std::accumulate(iou.begin(), iou.end(), 0.0) / static_cast<double>(objective.cameras().size());
   };
   // The thin stages' hard-view mining: the worst rendered views (positions in `rendered`), re-ranked every
-  // thin_hard_views.interval steps, then each step's batch.
+  // thin_view_selection.hard_view_interval steps, then each step's batch.
   std::vector<int> hard;
   const auto rank_hard_views = [&](int res) {
     std::vector<double> score = rendered_ious(res);
     for (size_t c = 0; c < score.size(); ++c) score[c] /= objective.stands_for(rendered[c]);
     const int batch = per_step > 0 ? per_step : static_cast<int>(rendered.size());
     hard = hardest_views(score,
-                         std::max(1, static_cast<int>(std::lround(o.thin_hard_views.share * batch))));
+                         std::max(1, static_cast<int>(std::lround(o.thin_view_selection.hard_view_share * batch))));
   };
   const auto mined_views = [&] {
     std::vector<int> views =
@@ -321,7 +321,7 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
       std::vector<double> step_loss;
       for (int it = 0; it < stage.iterations; ++it) {
         par.forward(displace, centre, V);
-        if (mine && it % o.thin_hard_views.interval == 0) rank_hard_views(stage.resolution);
+        if (mine && it % o.thin_view_selection.hard_view_interval == 0) rank_hard_views(stage.resolution);
         loss = objective.evaluate(V, mine ? mined_views() : next_views(), gradV);
         if (!std::isfinite(loss.total) || !gradV.allFinite())
           throw Error("deform: optimization diverged (loss " + std::to_string(loss.total) + ") at step " +
@@ -355,20 +355,28 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
       objective.set_completeness_weight(o.completeness_weight);
     run_stage(o.stages[s], true, false);
   }
-  if (r.thin_parts && !o.thin_stages.empty() && o.thin_views > 0) {
-    // The thin stages' own views (closer, wider: nearer the evaluation's), the sampler restarted on them.
+  const int horizon = o.thin_view_selection.horizon_views;
+  if (r.thin_parts && !o.thin_stages.empty() && (o.thin_views > 0 || horizon > 0)) {
+    // The thin stages' own views (closer, wider: nearer the evaluation's) or the schedule's, and the
+    // horizon views added; the sampler restarted on them.
     std::vector<Camera> thin =
-        o.symmetry
+        o.thin_views == 0 ? objective.cameras()
+        : o.symmetry
             ? mirror_paired_sphere_cameras(o.thin_views, o.thin_camera_distance, o.thin_viewing_angle_deg,
                                            o.view_phase)
             : sphere_cameras(o.thin_views, o.thin_camera_distance, o.thin_viewing_angle_deg, o.view_phase);
+    if (horizon > 0) {
+      const double distance = o.thin_views > 0 ? o.thin_camera_distance : o.camera_distance;
+      const double angle = o.thin_views > 0 ? o.thin_viewing_angle_deg : o.viewing_angle_deg;
+      for (Camera& c : horizon_cameras(horizon, distance, angle)) thin.push_back(c);
+    }
     pair_views(thin);
     objective.set_cameras(std::move(thin), partner);
     sampler = ViewSampler(static_cast<int>(rendered.size()), per_step, o.seed);
   }
   if (r.thin_parts)
     for (const DeformStage& stage : o.thin_stages) {
-      run_stage(stage, false, o.thin_hard_views.interval > 0);
+      run_stage(stage, false, o.thin_view_selection.hard_view_interval > 0);
       last_resolution = stage.resolution;
     }
   par.forward(displace, centre, V);

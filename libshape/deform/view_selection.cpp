@@ -6,14 +6,17 @@
 #include <string>
 
 #include "libshape/core/error.h"
+#include "libshape/render/camera.h"
 
 namespace shape {
 
-void validate_hard_view_options(const HardViewOptions& o) {
-  if (o.interval < 0)
-    throw Error("deform: thin hard-view interval must be ≥ 0, got " + std::to_string(o.interval));
-  if (!(o.share > 0 && o.share <= 1))
-    throw Error("deform: thin hard-view share must be in (0, 1], got " + std::to_string(o.share));
+void validate_thin_view_selection(const ThinViewSelection& o) {
+  if (o.hard_view_interval < 0)
+    throw Error("deform: thin hard-view interval must be ≥ 0, got " + std::to_string(o.hard_view_interval));
+  if (!(o.hard_view_share > 0 && o.hard_view_share <= 1))
+    throw Error("deform: thin hard-view share must be in (0, 1], got " + std::to_string(o.hard_view_share));
+  if (o.horizon_views < 0)
+    throw Error("deform: thin horizon views must be ≥ 0, got " + std::to_string(o.horizon_views));
 }
 
 std::vector<int> hardest_views(const std::vector<double>& scores, int count) {
@@ -37,6 +40,16 @@ std::vector<int> mix_views(const std::vector<int>& hard, const std::vector<int>&
     if (std::find(hard.begin(), hard.end(), v) == hard.end()) out.push_back(v);
   }
   return out;
+}
+
+std::vector<Camera> horizon_cameras(int n, double distance, double viewing_angle_deg) {
+  if (n < 1) throw Error("horizon_cameras: need at least one camera, got " + std::to_string(n));
+  std::vector<Camera> cams;
+  for (int k = 0; k < n; ++k) {
+    const double azimuth = 360.0 * k / n;
+    cams.push_back(look_at_camera(distance, 0.0, azimuth > 180 ? azimuth - 360 : azimuth, viewing_angle_deg));
+  }
+  return cams;
 }
 
 }  // namespace shape
