@@ -324,7 +324,8 @@ TEST(EvaluateConversion, ShiftedCopyLosesIoU) {
 TEST(ViewIoU, AnglesSharesAndRecord) {
   // Eyes around a centre c in SoftRas's angles: behind (−z) is azimuth 0, the sides ±90, the front 180.
   const Eigen::Vector3d c(1, 2, 3);
-  const std::vector<Eigen::Vector3d> dirs = {{0, 0, -2}, {2, 0, 0}, {-2, 0, 0}, {0, 0, 2}, {0, 2, 0}, {1, -1, -1}};
+  const std::vector<Eigen::Vector3d> dirs = {{0, 0, -2}, {2, 0, 0}, {-2, 0, 0},
+                                             {0, 0, 2},  {0, 2, 0}, {1, -1, -1}};
   std::vector<shape::Camera> cams(dirs.size());
   std::vector<shape::SilhouetteOverlap> overlaps(dirs.size());
   for (size_t v = 0; v < dirs.size(); ++v) {
@@ -546,8 +547,9 @@ TEST(EvalCli, PerViewRecordsInTheJson) {
   fs::create_directory(dir / "meshes");
   shape::write_obj(dir / "cad" / "alpha.obj", V, F);
   shape::write_obj(dir / "meshes" / "alpha.obj", 0.9 * V, F);
-  const std::string args = "eval --cad '" + (dir / "cad").string() + "' --meshes '" + (dir / "meshes").string() +
-                           "' --views 12 --samples 500 --json '" + (dir / "e.json").string() + "'";
+  const std::string args = "eval --cad '" + (dir / "cad").string() + "' --meshes '" +
+                           (dir / "meshes").string() + "' --views 12 --samples 500 --json '" +
+                           (dir / "e.json").string() + "'";
   auto r = shape::test::run_cli(args);
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_FALSE(nlohmann::json::parse(std::ifstream(dir / "e.json"))["cars"][0].contains("views"));

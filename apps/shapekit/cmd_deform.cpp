@@ -41,8 +41,7 @@ struct Options {
   int views = 0, res = 0, iters = 0, threads = 2, views_per_iteration = -1, surface_views = 0,
       surface_res = 0, plateau_window = -1, surface_query_interval = 0, orientation_repair_rounds = -1,
       max_stage_repeats = -1, untangle_rounds = -1, completeness_samples = 0, completeness_stages = 0,
-      completeness_query_interval = 0, thin_views = -1, thin_hard_view_interval = -1,
-      thin_horizon_views = -1;
+      completeness_query_interval = 0, thin_views = -1, thin_hard_view_interval = -1, thin_horizon_views = -1;
   double surface_weight = -1, repeat_below_iou = -1, plateau_min_gain = -1, orientation_weight = -1,
          repeat_min_gain = -1, laplacian_weight = -1, flatten_weight = -1, thin_laplacian_weight = -1,
          thin_flatten_weight = -1, completeness_weight = -1, completeness_inside_weight = -1,
@@ -308,7 +307,7 @@ shapekit::Command cmd(
             line = buf;
             line += "\n      frame: " + shape::describe(j.preparation.frame);
             for (const std::string& note : {shape::describe_repair(j.quality.final_repair),
-                                             shape::untangle_warning(j.quality.final_repair)})
+                                            shape::untangle_warning(j.quality.final_repair)})
               if (!note.empty()) line += "\n      " + note;
             if (j.quality.mirror_plane) {
               const std::string warning = shape::asymmetry_warning(*j.quality.mirror_plane);

@@ -304,8 +304,8 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
     std::vector<double> score = rendered_ious(res);
     for (size_t c = 0; c < score.size(); ++c) score[c] /= objective.stands_for(rendered[c]);
     const int batch = per_step > 0 ? per_step : static_cast<int>(rendered.size());
-    hard = hardest_views(score,
-                         std::max(1, static_cast<int>(std::lround(o.thin_view_selection.hard_view_share * batch))));
+    hard = hardest_views(
+        score, std::max(1, static_cast<int>(std::lround(o.thin_view_selection.hard_view_share * batch))));
   };
   const auto mined_views = [&] {
     std::vector<int> views =

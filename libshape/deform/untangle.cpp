@@ -79,8 +79,8 @@ Eigen::MatrixXd umbrella_pass(const Eigen::MatrixXd& X, const std::vector<std::v
 // its defects.
 bool barrier_descent(const Eigen::MatrixXd& X, const Eigen::MatrixXi& F, const Eigen::MatrixXd& templV,
                      const OrientationBarrier& barrier, const std::vector<int>& moved,
-                     const Eigen::VectorXi& mirror, double lr, int steps, const Defects& d, Eigen::MatrixXd& next,
-                     Defects& e) {
+                     const Eigen::VectorXi& mirror, double lr, int steps, const Defects& d,
+                     Eigen::MatrixXd& next, Defects& e) {
   Eigen::MatrixXd Y = X, G(X.rows(), 3), g = Eigen::MatrixXd::Zero(X.rows(), 3);
   Adam adam(0.9, 0.999);
   for (int it = 1; it <= steps; ++it) {
@@ -114,7 +114,8 @@ UntangleResult untangle(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, cons
   if (o.rounds < 0 || o.ring < 0 || o.barrier_steps < 0 || !(o.barrier_margin >= 0 && o.barrier_margin < 1) ||
       !(o.min_step > 0 && o.min_step <= 1) || !(o.step > 0 && o.step <= 1))
     throw Error(
-        "untangle: need rounds, ring, barrier_steps ≥ 0, barrier_margin in [0, 1), min_step and step in (0, 1]");
+        "untangle: need rounds, ring, barrier_steps ≥ 0, barrier_margin in [0, 1), min_step and step in (0, "
+        "1]");
   std::vector<std::vector<int>> nbr(n);
   for (Eigen::Index f = 0; f < F.rows(); ++f)
     for (int k = 0; k < 3; ++k) nbr[F(f, k)].push_back(F(f, (k + 1) % 3));  // each edge once per side

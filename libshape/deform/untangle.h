@@ -24,12 +24,12 @@
 namespace shape {
 
 struct UntangleOptions {
-  int rounds = 60;          // rounds at most (0: nothing is moved, the defects are only counted)
-  int ring = 0;             // neighbour rings added around the offending faces' vertices (+1 per stall)
-  int barrier_steps = 200;  // Adam steps per learning rate of the barrier move (0: no barrier move)
+  int rounds = 60;               // rounds at most (0: nothing is moved, the defects are only counted)
+  int ring = 0;                  // neighbour rings added around the offending faces' vertices (+1 per stall)
+  int barrier_steps = 200;       // Adam steps per learning rate of the barrier move (0: no barrier move)
   double barrier_margin = 0.05;  // the barrier's margin, [0, 1)
-  double min_step = 0.125;  // the smallest umbrella fraction tried; they double up to 1, (0, 1]
-  double step = 0.5;        // the umbrella fraction taken on a stall, (0, 1]
+  double min_step = 0.125;       // the smallest umbrella fraction tried; they double up to 1, (0, 1]
+  double step = 0.5;             // the umbrella fraction taken on a stall, (0, 1]
 };
 
 // What the repair found and did. Lengths in V's units.
@@ -38,8 +38,8 @@ struct UntangleResult {
   int self_intersections = 0, flipped = 0;                // at the end (0 and 0: clean)
   int rounds = 0;                                         // rounds that moved vertices
   int stalls = 0;                                         // of them, rounds that grew the ring
-  int faces = 0;            // distinct faces found flipped or in a self-intersecting pair in any round
-  int moved_vertices = 0;   // distinct vertices moved
+  int faces = 0;                // distinct faces found flipped or in a self-intersecting pair in any round
+  int moved_vertices = 0;       // distinct vertices moved
   double max_displacement = 0;  // the largest distance of a vertex from its input position
   bool clean() const { return self_intersections == 0 && flipped == 0; }
 };

@@ -72,8 +72,8 @@ void validate_eval_options(const EvalOptions& o) {
 }
 
 ShapeEval evaluate_conversion(const Eigen::MatrixXd& cadV, const Eigen::MatrixXi& cadF,
-                              const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
-                              const EvalOptions& options, std::vector<ViewIoU>* views) {
+                              const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const EvalOptions& options,
+                              std::vector<ViewIoU>* views) {
   const auto start = std::chrono::steady_clock::now();
   validate_eval_options(options);
   validate_mesh_data(cadV, cadF, "CAD mesh");
