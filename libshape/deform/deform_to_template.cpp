@@ -172,6 +172,7 @@ DeformOptions reference_deform_options() {
   o.repeat_below_iou = 0.0;  // SoftRas's fixed 2000 steps
   o.orientation_weight = 0.0;
   o.orientation_repair_rounds = 0;
+  o.untangle_rounds = 0;  // SoftRas repairs nothing: the baseline keeps its defects, counted
   return o;
 }
 
