@@ -22,7 +22,6 @@
 #include "libshape/deform/surface_attraction.h"
 #include "libshape/deform/untangle.h"
 #include "libshape/deform/vertex_parametrization.h"
-#include "libshape/deform/view_selection.h"
 #include "libshape/eval/mesh_quality.h"
 #include "libshape/eval/point_mesh_distance.h"
 #include "libshape/io/npy.h"
@@ -693,74 +692,6 @@ TEST(DeformToTemplate, ThinStagesRunOnlyOnThinParts) {
   thin.thin_stages = {{64, 1e-4, 10}};
   thin.thin_viewing_angle_deg = 90;
   EXPECT_THROW(shape::deform_to_template(B, BF, T, TF, thin), shape::Error);
-}
-
-TEST(ViewSelection, HardestViewsMixAndHorizonCameras) {
-  EXPECT_EQ(shape::hardest_views({0.9, 0.2, 0.5, 0.2, 0.1}, 3), (std::vector<int>{4, 1, 3}));
-  EXPECT_EQ(shape::hardest_views({0.9, 0.2}, 5), (std::vector<int>{1, 0}));
-  EXPECT_TRUE(shape::hardest_views({0.9, 0.2}, 0).empty());
-  EXPECT_THROW(shape::hardest_views({0.9}, -1), shape::Error);
-  EXPECT_THROW(shape::hardest_views({std::nan("")}, 1), shape::Error);
-  EXPECT_EQ(shape::mix_views({4, 1}, {1, 7, 4, 2, 9}, 4), (std::vector<int>{4, 1, 7, 2}));
-  EXPECT_EQ(shape::mix_views({4}, {4}, 3), (std::vector<int>{4}));
-  EXPECT_THROW(shape::mix_views({4, 1}, {7}, 1), shape::Error);
-  EXPECT_THROW(shape::validate_thin_view_selection({-1, 0.5}), shape::Error);
-  EXPECT_THROW(shape::validate_thin_view_selection({10, 0}), shape::Error);
-  EXPECT_THROW(shape::validate_thin_view_selection({10, 1.5}), shape::Error);
-  EXPECT_NO_THROW(shape::validate_thin_view_selection({10, 1}));
-  EXPECT_THROW(shape::validate_thin_view_selection({0, 0.5, -1}), shape::Error);
-  // Horizon views: on the horizon at the distance, evenly around, mirror-paired.
-  const auto cams = shape::horizon_cameras(8, 2.5, 15);
-  ASSERT_EQ(cams.size(), 8u);
-  for (size_t k = 0; k < cams.size(); ++k) {
-    EXPECT_NEAR(cams[k].eye.y(), 0, 1e-12);
-    EXPECT_NEAR(cams[k].eye.norm(), 2.5, 1e-12);
-    EXPECT_NEAR(std::atan2(cams[k].eye.x(), -cams[k].eye.z()), std::remainder(2 * M_PI * k / 8, 2 * M_PI),
-                1e-12);
-  }
-  const std::vector<int> partner = shape::mirror_camera_partners(cams);
-  EXPECT_EQ(partner, (std::vector<int>{0, 7, 6, 5, 4, 3, 2, 1}));  // 0 and 180 their own mirror images
-  EXPECT_THROW(shape::horizon_cameras(0, 2.5, 15), shape::Error);
-}
-
-TEST(DeformToTemplate, ThinViewSelectionOnlyInThinStagesAndDeterministic) {
-  Eigen::MatrixXd T;
-  Eigen::MatrixXi TF;
-  shape::load_template("", T, TF);
-  auto o = one_stage_options();
-  o.repeat_below_iou = 0.95;
-  o.max_stage_repeats = 0;
-  o.thin_stages = {{64, 2.5e-5, 20}};
-  const auto air = shape::make_thin_part_shapes()[0];
-  const auto plain = shape::deform_to_template(air.V, air.F, T, TF, o);
-  ASSERT_TRUE(plain.thin_parts);
-  auto mined = o;
-  mined.thin_view_selection = {5, 0.5};
-  const auto a = shape::deform_to_template(air.V, air.F, T, TF, mined);
-  const auto b = shape::deform_to_template(air.V, air.F, T, TF, mined);
-  EXPECT_EQ(a.V, b.V);  // deterministic
-  EXPECT_EQ(a.stage_steps, plain.stage_steps);
-  EXPECT_EQ(a.stage_iou.front(), plain.stage_iou.front());  // the schedule's stage is not mined
-  EXPECT_GT((a.V - plain.V).cwiseAbs().maxCoeff(), 1e-6);
-  EXPECT_TRUE(a.V.allFinite());
-  // Every view mined (share 1) differs again, and so do horizon views added; a box (no thin parts) is
-  // untouched by either.
-  auto horizon = o;
-  horizon.thin_view_selection.horizon_views = 4;
-  const auto h = shape::deform_to_template(air.V, air.F, T, TF, horizon);
-  EXPECT_EQ(h.stage_iou.front(), plain.stage_iou.front());
-  EXPECT_GT((h.V - plain.V).cwiseAbs().maxCoeff(), 1e-6);
-  EXPECT_EQ(shape::deform_to_template(air.V, air.F, T, TF, horizon).V, h.V);
-  mined.thin_view_selection.horizon_views = 4;
-  mined.thin_view_selection.hard_view_share = 1;
-  EXPECT_GT((shape::deform_to_template(air.V, air.F, T, TF, mined).V - a.V).cwiseAbs().maxCoeff(), 1e-6);
-  Eigen::MatrixXd B;
-  Eigen::MatrixXi BF;
-  box({0.9, 0.6, 2.0}, B, BF);
-  o.repeat_below_iou = mined.repeat_below_iou = 0.5;
-  EXPECT_EQ(shape::deform_to_template(B, BF, T, TF, mined).V, shape::deform_to_template(B, BF, T, TF, o).V);
-  mined.thin_view_selection.hard_view_share = 0;
-  EXPECT_THROW(shape::deform_to_template(B, BF, T, TF, mined), shape::Error);
 }
 
 // Checks that untangle's result is clean, by eval's counters, and its figures are those of (V, out).

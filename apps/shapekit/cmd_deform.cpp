@@ -41,11 +41,11 @@ struct Options {
   int views = 0, res = 0, iters = 0, threads = 2, views_per_iteration = -1, surface_views = 0,
       surface_res = 0, plateau_window = -1, surface_query_interval = 0, orientation_repair_rounds = -1,
       max_stage_repeats = -1, untangle_rounds = -1, completeness_samples = 0, completeness_stages = 0,
-      completeness_query_interval = 0, thin_views = -1, thin_hard_view_interval = -1, thin_horizon_views = -1;
+      completeness_query_interval = 0, thin_views = -1;
   double surface_weight = -1, repeat_below_iou = -1, plateau_min_gain = -1, orientation_weight = -1,
          repeat_min_gain = -1, laplacian_weight = -1, flatten_weight = -1, thin_laplacian_weight = -1,
          thin_flatten_weight = -1, completeness_weight = -1, completeness_inside_weight = -1,
-         thin_camera_distance = 0, thin_viewing_angle = 0, thin_hard_view_share = 0;
+         thin_camera_distance = 0, thin_viewing_angle = 0;
   unsigned seed = 0;
   bool reference = false, no_symmetry = false, full_surface_queries = false;
   shape::PrepareOptions prepare;
@@ -71,9 +71,6 @@ shape::DeformOptions make_options(const Options& o) {
   if (o.thin_views >= 0) d.thin_views = o.thin_views;
   if (o.thin_camera_distance > 0) d.thin_camera_distance = o.thin_camera_distance;
   if (o.thin_viewing_angle > 0) d.thin_viewing_angle_deg = o.thin_viewing_angle;
-  if (o.thin_hard_view_interval >= 0) d.thin_view_selection.hard_view_interval = o.thin_hard_view_interval;
-  if (o.thin_hard_view_share > 0) d.thin_view_selection.hard_view_share = o.thin_hard_view_share;
-  if (o.thin_horizon_views >= 0) d.thin_view_selection.horizon_views = o.thin_horizon_views;
   if (o.thin_stages == "none")
     d.thin_stages.clear();
   else if (!o.thin_stages.empty()) {
@@ -245,17 +242,6 @@ shapekit::Command cmd(
       app.add_option("--thin-viewing-angle", o->thin_viewing_angle,
                      "half field of view of the --thin-views in degrees (default 30)")
           ->check(shapekit::finite_range(0.01, 89.99));
-      app.add_option("--thin-hard-view-interval", o->thin_hard_view_interval,
-                     "in the --thin-stages, rank the training views by their IoU every this many steps and "
-                     "draw the worst at every step (0: off)")
-          ->check(shapekit::int_range(0, 100000));
-      app.add_option("--thin-hard-view-share", o->thin_hard_view_share,
-                     "share of each step's views taken from the worst ranked (default 0.5)")
-          ->check(shapekit::finite_range(0.001, 1.0));
-      app.add_option("--thin-horizon-views", o->thin_horizon_views,
-                     "add this many views at elevation 0 (edge-on to wings) to the --thin-stages' views "
-                     "(0: none)")
-          ->check(shapekit::int_range(0, 100000));
       app.add_option("--untangle-rounds", o->untangle_rounds,
                      "rounds of the final repair (local untangling) removing flipped faces and "
                      "self-intersections left after the orientation repair (0: none; default 60; "

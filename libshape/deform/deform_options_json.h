@@ -25,8 +25,6 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(DeformStage, resolution, sigma, iterations)
 
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ShrinkWrapOptions, iterations, step, relax)
 
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ThinViewSelection, hard_view_interval, hard_view_share, horizon_views)
-
 // The initial shape is recorded by its file and the file's SHA-256 (the key of a conversion changes with
 // the content); from_json leaves V empty: a reader that re-runs a conversion reads the file again.
 inline void to_json(nlohmann::json& j, const InitShape& s) { j = {{"file", s.file}, {"sha256", s.sha256}}; }
@@ -45,8 +43,8 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(DeformOptions, views, camera_angles, views_pe
                                    orientation_repair_rounds, orientation_repair_steps, repeat_below_iou,
                                    repeat_min_gain, max_stage_repeats, thin_laplacian_weight,
                                    thin_flatten_weight, thin_stages, thin_views, thin_camera_distance,
-                                   thin_viewing_angle_deg, thin_view_selection, untangle_rounds,
-                                   plateau_window, plateau_min_gain, lr, beta1, beta2, stage_end_lr, init,
-                                   shrink_wrap, init_shape, init_fill, cull_eps, seed, symmetry, mirror_plane)
+                                   thin_viewing_angle_deg, untangle_rounds, plateau_window, plateau_min_gain,
+                                   lr, beta1, beta2, stage_end_lr, init, shrink_wrap, init_shape, init_fill,
+                                   cull_eps, seed, symmetry, mirror_plane)
 
 }  // namespace shape

@@ -119,7 +119,6 @@ void validate_deform_options(const DeformOptions& o) {
     throw Error(
         "deform: thin_views must be ≥ 0, thin_camera_distance positive and finite, "
         "thin_viewing_angle_deg in (0, 90)");
-  validate_thin_view_selection(o.thin_view_selection);
   if (!(o.viewing_angle_deg > 0 && o.viewing_angle_deg < 90))
     throw Error("deform: viewing_angle_deg must be in (0, 90)");
   if (!std::isfinite(o.view_phase)) throw Error("deform: view_phase must be finite");
@@ -280,9 +279,8 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
   Adam adam_d(o.beta1, o.beta2), adam_c(o.beta1, o.beta2);
   Eigen::MatrixXd V, gradV, g_disp, g_c;
   DeformLoss loss;
-  // V's hard silhouettes against the stage's targets, per rendered view the summed IoU of the views it
-  // stands for (a rendered view of a pair scored against both targets).
-  const auto rendered_ious = [&](int res) {
+  // V's hard silhouettes against the stage's targets, a rendered view of a pair scored against both.
+  const auto stage_iou = [&](int res) {
     const std::vector<Camera>& cams = objective.cameras();
     std::vector<double> iou(rendered.size());
 #pragma omp parallel for schedule(dynamic) if (omp_in_parallel() == 0)
@@ -292,38 +290,16 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
       iou[c] = 1.0 - neg_iou_loss(mask, objective.target(v));
       if (objective.stands_for(v) == 2) iou[c] += 1.0 - neg_iou_loss(mask, objective.mirror_target(v));
     }
-    return iou;
+    return std::accumulate(iou.begin(), iou.end(), 0.0) / static_cast<double>(cams.size());
   };
-  const auto stage_iou = [&](int res) {
-    const std::vector<double> iou = rendered_ious(res);
-    return std::accumulate(iou.begin(), iou.end(), 0.0) / static_cast<double>(objective.cameras().size());
-  };
-  // The thin stages' hard-view mining: the worst rendered views (positions in `rendered`), re-ranked every
-  // thin_view_selection.hard_view_interval steps, then each step's batch.
-  std::vector<int> hard;
-  const auto rank_hard_views = [&](int res) {
-    std::vector<double> score = rendered_ious(res);
-    for (size_t c = 0; c < score.size(); ++c) score[c] /= objective.stands_for(rendered[c]);
-    const int batch = per_step > 0 ? per_step : static_cast<int>(rendered.size());
-    hard = hardest_views(
-        score, std::max(1, static_cast<int>(std::lround(o.thin_view_selection.hard_view_share * batch))));
-  };
-  const auto mined_views = [&] {
-    std::vector<int> views =
-        mix_views(hard, sampler.next(), per_step > 0 ? per_step : static_cast<int>(rendered.size()));
-    for (int& v : views) v = rendered[v];
-    return views;
-  };
-  // One stage and its repeats (repeats only where `may_repeat`; the thin-part stages do not repeat, and
-  // mine hard views where `mine`).
-  const auto run_stage = [&](const DeformStage& stage, bool may_repeat, bool mine) {
+  // One stage and its repeats (repeats only where `may_repeat`; the thin-part stages do not repeat).
+  const auto run_stage = [&](const DeformStage& stage, bool may_repeat) {
     objective.set_stage(stage.resolution, stage.sigma, o.cull_eps);
     for (int round = 0;; ++round) {
       std::vector<double> step_loss;
       for (int it = 0; it < stage.iterations; ++it) {
         par.forward(displace, centre, V);
-        if (mine && it % o.thin_view_selection.hard_view_interval == 0) rank_hard_views(stage.resolution);
-        loss = objective.evaluate(V, mine ? mined_views() : next_views(), gradV);
+        loss = objective.evaluate(V, next_views(), gradV);
         if (!std::isfinite(loss.total) || !gradV.allFinite())
           throw Error("deform: optimization diverged (loss " + std::to_string(loss.total) + ") at step " +
                       std::to_string(r.iterations));
@@ -354,30 +330,22 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
   for (size_t s = 0; s < o.stages.size(); ++s) {
     if (completeness && s + o.completeness_stages >= o.stages.size())
       objective.set_completeness_weight(o.completeness_weight);
-    run_stage(o.stages[s], true, false);
+    run_stage(o.stages[s], true);
   }
-  const int horizon = o.thin_view_selection.horizon_views;
-  if (r.thin_parts && !o.thin_stages.empty() && (o.thin_views > 0 || horizon > 0)) {
-    // The thin stages' own views (closer, wider: nearer the evaluation's) or the schedule's, and the
-    // horizon views added; the sampler restarted on them.
+  if (r.thin_parts && !o.thin_stages.empty() && o.thin_views > 0) {
+    // The thin stages' own views (closer, wider: nearer the evaluation's), the sampler restarted on them.
     std::vector<Camera> thin =
-        o.thin_views == 0 ? objective.cameras()
-        : o.symmetry
+        o.symmetry
             ? mirror_paired_sphere_cameras(o.thin_views, o.thin_camera_distance, o.thin_viewing_angle_deg,
                                            o.view_phase)
             : sphere_cameras(o.thin_views, o.thin_camera_distance, o.thin_viewing_angle_deg, o.view_phase);
-    if (horizon > 0) {
-      const double distance = o.thin_views > 0 ? o.thin_camera_distance : o.camera_distance;
-      const double angle = o.thin_views > 0 ? o.thin_viewing_angle_deg : o.viewing_angle_deg;
-      for (Camera& c : horizon_cameras(horizon, distance, angle)) thin.push_back(c);
-    }
     pair_views(thin);
     objective.set_cameras(std::move(thin), partner);
     sampler = ViewSampler(static_cast<int>(rendered.size()), per_step, o.seed);
   }
   if (r.thin_parts)
     for (const DeformStage& stage : o.thin_stages) {
-      run_stage(stage, false, o.thin_view_selection.hard_view_interval > 0);
+      run_stage(stage, false);
       last_resolution = stage.resolution;
     }
   par.forward(displace, centre, V);

@@ -30,7 +30,6 @@
 
 #include "libshape/deform/shrink_wrap.h"
 #include "libshape/deform/untangle.h"
-#include "libshape/deform/view_selection.h"
 #include "libshape/mesh/sagittal_plane.h"
 
 namespace shape {
@@ -164,9 +163,6 @@ struct DeformOptions {
   int thin_views = 0;
   double thin_camera_distance = 1.6;
   double thin_viewing_angle_deg = 30.0;
-  // Thin stages only: the worst-fitting training views drawn at every step, views edge-on to horizontal
-  // parts added (deform/view_selection.h). Off by default (docs/conversion.md, "Thin parts", fourth round).
-  ThinViewSelection thin_view_selection;
   // The final repair: defects the orientation repair leaves (faces still flipped, self-intersecting face
   // pairs) removed by local untangling (deform/untangle.h) for at most this many rounds; 0: not done (the
   // defects are still counted in `untangle`). A mesh without a defect is left as it is, bit for bit.
@@ -245,8 +241,7 @@ struct DeformResult {
 // completeness_samples, completeness_stages or completeness_query_interval < 1 or
 // completeness_inside_weight negative or not finite, plateau_window < 0, plateau_min_gain negative or not finite,
 // stage_end_lr outside (0, 1], a thin stage out of range as a stage, thin_views < 0, thin_camera_distance not
-// positive and finite, thin_viewing_angle_deg outside (0, 90), thin_view_selection out of range
-// (validate_thin_view_selection), a camera angle not finite or at distance ≤ 0, repeat_below_iou outside
+// positive and finite, thin_viewing_angle_deg outside (0, 90), a camera angle not finite or at distance ≤ 0, repeat_below_iou outside
 // [0, 1], repeat_min_gain negative or not finite, max_stage_repeats < 0, a thin-part weight negative or not
 // finite, untangle_rounds < 0, init_fill outside (0, 1), or the
 // shrink wrap on with iterations < 0, step outside (0, 1] or relax outside [0, 1], orientation_margin
