@@ -595,12 +595,13 @@ TEST(ThinPartShapes, AreThinDeterministicAndWellFormed) {
   EXPECT_GT(fill(shapes[2], 0, 90), 0.08) << "car, side";
 }
 
-// One 40-step stage at 32² and a coarse outer surface: the thin-part tests' options.
+// One 40-step stage at 32² and a coarse outer surface, one run: the thin-part tests' options.
 shape::DeformOptions one_stage_options() {
   auto o = short_options();
   o.stages = {{32, 1e-4, 40}};
   o.surface_views = 24;
   o.surface_resolution = 128;
+  o.thin_restarts = 0;
   return o;
 }
 
@@ -692,6 +693,60 @@ TEST(DeformToTemplate, ThinStagesRunOnlyOnThinParts) {
   thin.thin_stages = {{64, 1e-4, 10}};
   thin.thin_viewing_angle_deg = 90;
   EXPECT_THROW(shape::deform_to_template(B, BF, T, TF, thin), shape::Error);
+}
+
+TEST(DeformToTemplate, ThinRestartsKeepTheRunOfTheHighestTrainingIoU) {
+  Eigen::MatrixXd T;
+  Eigen::MatrixXi TF;
+  shape::load_template("", T, TF);
+  auto o = one_stage_options();
+  o.repeat_below_iou = 0.95;
+  o.max_stage_repeats = 0;
+  o.thin_stages = {{64, 2.5e-5, 10}};
+  o.seed = 7;
+  const auto air = shape::make_thin_part_shapes()[0];
+  auto restarted = o;
+  restarted.thin_restarts = 3;
+  const auto r = shape::deform_to_template(air.V, air.F, T, TF, restarted);
+  // The reference: each seed converted alone; the result is the one of the highest training IoU.
+  ASSERT_EQ(r.runs.size(), 4u);
+  int best = -1, kept = 0;
+  double cpu = 0;
+  std::vector<shape::DeformResult> alone;
+  for (int k = 0; k < 4; ++k) {
+    auto single = o;
+    single.seed = 7 + k;
+    alone.push_back(shape::deform_to_template(air.V, air.F, T, TF, single));
+    EXPECT_TRUE(alone[k].runs.empty());
+    cpu += alone[k].cpu_seconds;
+    EXPECT_EQ(r.runs[k].seed, 7u + k);
+    EXPECT_EQ(r.runs[k].train_iou, alone[k].train_iou);
+    EXPECT_EQ(r.runs[k].thin_parts, alone[k].thin_parts);
+    kept += r.runs[k].kept;
+    if (alone[k].thin_parts && (best < 0 || alone[k].train_iou > alone[best].train_iou)) best = k;
+  }
+  ASSERT_TRUE(alone[0].thin_parts);  // restarts follow a first run that took the thin path
+  EXPECT_EQ(kept, 1);
+  EXPECT_NE(best, 0);  // with this seed a restart wins (the third): keeping the first run would fail
+  EXPECT_NE(best, 3);  // and so would keeping the last
+  EXPECT_TRUE(r.runs[best].kept);
+  EXPECT_EQ(r.V, alone[best].V);
+  EXPECT_EQ(r.train_iou, alone[best].train_iou);
+  EXPECT_EQ(r.stage_iou, alone[best].stage_iou);
+  EXPECT_GT(r.cpu_seconds, 0.5 * cpu);  // the times are all runs' (measured again, so not equal)
+  // The seeds give different runs, so there was something to choose from.
+  EXPECT_GT((alone[1].V - alone[0].V).cwiseAbs().maxCoeff(), 1e-6);
+  // Deterministic; a box takes no thin path and is converted once, as without restarts.
+  EXPECT_EQ(shape::deform_to_template(air.V, air.F, T, TF, restarted).V, r.V);
+  Eigen::MatrixXd B;
+  Eigen::MatrixXi BF;
+  box({0.9, 0.6, 2.0}, B, BF);
+  o.repeat_below_iou = restarted.repeat_below_iou = 0.5;
+  const auto b = shape::deform_to_template(B, BF, T, TF, restarted);
+  EXPECT_TRUE(b.runs.empty());
+  EXPECT_EQ(b.V, shape::deform_to_template(B, BF, T, TF, o).V);
+  restarted.thin_restarts = -1;
+  EXPECT_THROW(shape::deform_to_template(B, BF, T, TF, restarted), shape::Error);
 }
 
 // Checks that untangle's result is clean, by eval's counters, and its figures are those of (V, out).

@@ -41,7 +41,7 @@ struct Options {
   int views = 0, res = 0, iters = 0, threads = 2, views_per_iteration = -1, surface_views = 0,
       surface_res = 0, plateau_window = -1, surface_query_interval = 0, orientation_repair_rounds = -1,
       max_stage_repeats = -1, untangle_rounds = -1, completeness_samples = 0, completeness_stages = 0,
-      completeness_query_interval = 0, thin_views = -1;
+      completeness_query_interval = 0, thin_views = -1, thin_restarts = -1;
   double surface_weight = -1, repeat_below_iou = -1, plateau_min_gain = -1, orientation_weight = -1,
          repeat_min_gain = -1, laplacian_weight = -1, flatten_weight = -1, thin_laplacian_weight = -1,
          thin_flatten_weight = -1, completeness_weight = -1, completeness_inside_weight = -1,
@@ -69,6 +69,7 @@ shape::DeformOptions make_options(const Options& o) {
   if (o.thin_flatten_weight >= 0) d.thin_flatten_weight = o.thin_flatten_weight;
   if (o.untangle_rounds >= 0) d.untangle_rounds = o.untangle_rounds;
   if (o.thin_views >= 0) d.thin_views = o.thin_views;
+  if (o.thin_restarts >= 0) d.thin_restarts = o.thin_restarts;
   if (o.thin_camera_distance > 0) d.thin_camera_distance = o.thin_camera_distance;
   if (o.thin_viewing_angle > 0) d.thin_viewing_angle_deg = o.thin_viewing_angle;
   if (o.thin_stages == "none")
@@ -228,7 +229,7 @@ shapekit::Command cmd(
                      "Laplacian weight once a stage ends below --repeat-below-iou (thin parts; default 0.1)")
           ->check(shapekit::finite_range(0.0, 1e6));
       app.add_option("--thin-flatten-weight", o->thin_flatten_weight,
-                     "flatten weight once a stage ends below --repeat-below-iou (thin parts; default 0.0001)")
+                     "flatten weight once a stage ends below --repeat-below-iou (thin parts; default 0)")
           ->check(shapekit::finite_range(0.0, 1e6));
       app.add_option("--thin-stages", o->thin_stages,
                      "stages RES:SIGMA:ITERS[,...] run after the schedule once a stage ends below "
@@ -242,6 +243,10 @@ shapekit::Command cmd(
       app.add_option("--thin-viewing-angle", o->thin_viewing_angle,
                      "half field of view of the --thin-views in degrees (default 30)")
           ->check(shapekit::finite_range(0.01, 89.99));
+      app.add_option("--thin-restarts", o->thin_restarts,
+                     "once a conversion took the thin path, run it this many more times with the next seeds "
+                     "and keep the run of the highest training IoU (0: one run; default 3)")
+          ->check(shapekit::int_range(0, 1000));
       app.add_option("--untangle-rounds", o->untangle_rounds,
                      "rounds of the final repair (local untangling) removing flipped faces and "
                      "self-intersections left after the orientation repair (0: none; default 60; "
@@ -292,6 +297,10 @@ shapekit::Command cmd(
                           j.seconds, j.cpu_seconds, j.quality.flipped_faces, j.quality.self_intersections);
             line = buf;
             line += "\n      frame: " + shape::describe(j.preparation.frame);
+            for (const shape::DeformRun& run : j.runs)
+              if (run.kept)
+                line += "\n      thin parts: kept the run of seed " + std::to_string(run.seed) + " of " +
+                        std::to_string(j.runs.size()) + " (the highest training IoU)";
             for (const std::string& note : {shape::describe_repair(j.quality.final_repair),
                                             shape::untangle_warning(j.quality.final_repair)})
               if (!note.empty()) line += "\n      " + note;

@@ -139,10 +139,11 @@ void validate_deform_options(const DeformOptions& o) {
     throw Error("deform: orientation_margin must be in [0, 1), the repair's rounds and steps ≥ 0");
   if (!(o.stage_end_lr > 0 && o.stage_end_lr <= 1)) throw Error("deform: stage_end_lr must be in (0, 1]");
   if (!(o.repeat_below_iou >= 0 && o.repeat_below_iou <= 1) || !(o.repeat_min_gain >= 0) ||
-      !std::isfinite(o.repeat_min_gain) || o.max_stage_repeats < 0 || o.untangle_rounds < 0)
+      !std::isfinite(o.repeat_min_gain) || o.max_stage_repeats < 0 || o.untangle_rounds < 0 ||
+      o.thin_restarts < 0)
     throw Error(
-        "deform: repeat_below_iou must be in [0, 1], repeat_min_gain finite and ≥ 0, max_stage_repeats and "
-        "untangle_rounds ≥ 0");
+        "deform: repeat_below_iou must be in [0, 1], repeat_min_gain finite and ≥ 0, max_stage_repeats, "
+        "untangle_rounds and thin_restarts ≥ 0");
   if (o.plateau_window < 0 || !(o.plateau_min_gain >= 0) || !std::isfinite(o.plateau_min_gain))
     throw Error("deform: plateau_window must be ≥ 0 and plateau_min_gain finite and ≥ 0");
   if (!(o.init_fill > 0 && o.init_fill < 1)) throw Error("deform: init_fill must be in (0, 1)");
@@ -175,12 +176,14 @@ DeformOptions reference_deform_options() {
   return o;
 }
 
-DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::MatrixXi& cadF,
-                                const Eigen::MatrixXd& templV, const Eigen::MatrixXi& templF,
-                                const DeformOptions& o) {
+namespace {
+
+// One run of the conversion (deform_to_template without the restarts); o is validated.
+DeformResult deform_once(const Eigen::MatrixXd& cadV, const Eigen::MatrixXi& cadF,
+                         const Eigen::MatrixXd& templV, const Eigen::MatrixXi& templF,
+                         const DeformOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   const double c0 = thread_cpu_seconds();
-  validate_deform_options(o);
   Eigen::Vector3d lo, hi;
   cad_bounds(cadV, cadF, lo, hi);
   validate_closed_genus0(templV, templF, "template");
@@ -405,6 +408,34 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.cpu_seconds = thread_cpu_seconds() - c0;
   return r;
+}
+
+}  // namespace
+
+DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::MatrixXi& cadF,
+                                const Eigen::MatrixXd& templV, const Eigen::MatrixXi& templF,
+                                const DeformOptions& o) {
+  validate_deform_options(o);
+  DeformResult best = deform_once(cadV, cadF, templV, templF, o);
+  if (!best.thin_parts || o.thin_restarts == 0) return best;
+  double seconds = best.seconds, cpu_seconds = best.cpu_seconds;
+  std::vector<DeformRun> runs = {{o.seed, best.train_iou, true, true}};
+  DeformOptions again = o;
+  for (int k = 1; k <= o.thin_restarts; ++k) {
+    again.seed = o.seed + static_cast<unsigned>(k);  // wraps around, as unsigned arithmetic does
+    DeformResult r = deform_once(cadV, cadF, templV, templF, again);
+    seconds += r.seconds, cpu_seconds += r.cpu_seconds;
+    runs.push_back({again.seed, r.train_iou, r.thin_parts, false});
+    if (r.thin_parts && r.train_iou > best.train_iou) {
+      for (DeformRun& run : runs) run.kept = false;
+      runs.back().kept = true;
+      best = std::move(r);
+    }
+  }
+  best.runs = std::move(runs);
+  best.seconds = seconds;
+  best.cpu_seconds = cpu_seconds;
+  return best;
 }
 
 }  // namespace shape

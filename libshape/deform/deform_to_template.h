@@ -143,12 +143,13 @@ struct DeformOptions {
   // Thin parts: once a stage round ends below repeat_below_iou (the shape has parts the ellipsoid must be
   // stretched into: wings, frames, handlebars; the test cars never do), the regularizers take these
   // weights for the rest of the conversion. The flatten term resists the sharp folds at a wing's edges
-  // and is relaxed; the uniform Laplacian, which also spreads vertices evenly (into the wings), is
-  // raised. 0.1 / 0.0001 (from 0.03 / 0.0003) measured best of those tried on the thin-part shapes and the
-  // public aircraft; a flatten weight of 0 fits better still but crosses the sheets of thin parts
-  // (self-intersections) (docs/conversion.md, "Thin parts").
+  // and is dropped; the uniform Laplacian, which also spreads vertices evenly (into the wings), is
+  // raised. 0.1 / 0 (from 0.03 / 0.0003) measured best of those tried on the thin-part shapes and the
+  // public aircraft. A flatten weight of 0 lets the sheets of a thin part cross (self-intersections);
+  // the final repair (untangle_rounds) removes those crossings (docs/conversion.md, "Thin parts", fifth
+  // round).
   double thin_laplacian_weight = 0.1;
-  double thin_flatten_weight = 0.0001;
+  double thin_flatten_weight = 0.0;
   // Thin parts: stages run after the schedule's (before the orientation repair) only when a stage round
   // ended below repeat_below_iou, each once (no repeat), the training IoU measured after each as after
   // the schedule's; empty: none. 100 more steps at 256² and 100 at 512² (σ scaled by the pixel area),
@@ -156,6 +157,13 @@ struct DeformOptions {
   // +19–69 % CPU, no self-intersection added; docs/conversion.md, "Thin parts", third round). Cars never
   // run them.
   std::vector<DeformStage> thin_stages = {{256, 1e-6, 100}, {512, 2.5e-7, 100}};
+  // Thin parts: once a run took the thin path, the conversion is run this many more times with the seeds
+  // seed + 1, seed + 2, … (other per-step view draws and completeness samples), and of the runs that took
+  // the thin path the one with the highest train_iou (at the thin stages' last resolution) is kept, the
+  // earliest on a tie. Thin-part conversions vary with the seed by up to ±0.01 IoU, and the training IoU
+  // orders the runs as the evaluation's views do (docs/conversion.md, "Thin parts", fifth round). 0: one
+  // run. Cars never take the thin path, so they are converted once.
+  int thin_restarts = 3;
   // The thin stages' training views when thin_views > 0: (mirror-paired) sphere cameras as the `views`
   // ones, at this distance and half field of view (normalized units, the CAD's longest extent 1); 0: the
   // schedule's views go on. The evaluation's views (eval/evaluate_conversion.h) are closer and wider than
@@ -202,6 +210,14 @@ struct DeformOptions {
 // same distance and viewing angle stands in.
 DeformOptions reference_deform_options();
 
+// One run of a conversion that restarted (DeformOptions::thin_restarts).
+struct DeformRun {
+  unsigned seed = 0;
+  double train_iou = 0;     // DeformResult::train_iou of the run
+  bool thin_parts = false;  // the run took the thin path (only those are compared)
+  bool kept = false;        // the result is this run's
+};
+
 struct DeformResult {
   Eigen::MatrixXd V;                                 // template vertices deformed, CAD frame, metres
   Eigen::MatrixXi F;                                 // the template's faces
@@ -228,9 +244,12 @@ struct DeformResult {
   int repair_steps = 0;           // Adam steps of the final orientation repair (part of `iterations`)
   bool thin_parts = false;        // a stage round ended below repeat_below_iou: thin-part weights used
   UntangleResult untangle;        // the final repair: what it found and did (max_displacement in metres)
-  double seconds = 0;             // wall time of the optimization
+  // Every run, in the order run (the first with `seed` itself), when thin_restarts > 0 and the first run
+  // took the thin path; empty otherwise. The other fields are the kept run's, but for the times.
+  std::vector<DeformRun> runs;
+  double seconds = 0;             // wall time of the optimization (all runs)
   double cpu_seconds = 0;         // CPU time of the calling thread (all of it when views run serially,
-                                  // as inside a parallel loop over cars)
+                                  // as inside a parallel loop over cars; all runs)
 };
 
 // Throws shape::Error naming the option when one is out of range: views < 1, views_per_iteration < 0, no
@@ -243,7 +262,7 @@ struct DeformResult {
 // stage_end_lr outside (0, 1], a thin stage out of range as a stage, thin_views < 0, thin_camera_distance not
 // positive and finite, thin_viewing_angle_deg outside (0, 90), a camera angle not finite or at distance ≤ 0, repeat_below_iou outside
 // [0, 1], repeat_min_gain negative or not finite, max_stage_repeats < 0, a thin-part weight negative or not
-// finite, untangle_rounds < 0, init_fill outside (0, 1), or the
+// finite, untangle_rounds < 0, thin_restarts < 0, init_fill outside (0, 1), or the
 // shrink wrap on with iterations < 0, step outside (0, 1] or relax outside [0, 1], orientation_margin
 // outside [0, 1), orientation_repair_rounds or orientation_repair_steps < 0, or init Shape with an
 // init_shape that is not finite, has fewer than 4 vertices or a flat bounding box (deform_to_template also

@@ -52,6 +52,8 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(UntangleResult, self_intersections_before, fl
                                    self_intersections, flipped, rounds, stalls, faces, moved_vertices,
                                    max_displacement)
 
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(DeformRun, seed, train_iou, thin_parts, kept)
+
 struct ConversionQuality {
   double train_iou = 0;  // DeformResult::train_iou
   bool closed = false;
@@ -85,12 +87,13 @@ struct ConversionRecord {
   std::vector<double> stage_iou;  // DeformResult::stage_iou
   std::vector<int> stage_steps;   // DeformResult::stage_steps
   bool thin_parts = false;        // DeformResult::thin_parts (thin-part regularizer weights were used)
+  std::vector<DeformRun> runs;    // DeformResult::runs (the thin-part restarts; empty: one run)
   double seconds = 0, cpu_seconds = 0;
   ConversionQuality quality;
 };
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ConversionRecord, input, output, prepare, preparation, parameters,
                                    normalization, losses, surface_faces, iterations, stage_iou, stage_steps,
-                                   thin_parts, seconds, cpu_seconds, quality)
+                                   thin_parts, runs, seconds, cpu_seconds, quality)
 
 // The record of one conversion of `input`, prepared with `prepare` (which did `preparation`) and deformed
 // with `options`, whose mesh went to `output`: the result's figures and the quality of its mesh (mesh_info,
