@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -11,6 +12,7 @@
 #include "libshape/core/error.h"
 #include "libshape/deform/adam.h"
 #include "libshape/deform/camera_angles.h"
+#include "libshape/deform/clean_descent.h"
 #include "libshape/deform/deform_objective.h"
 #include "libshape/deform/deform_options_json.h"
 #include "libshape/deform/deform_to_template.h"
@@ -44,7 +46,11 @@ shape::DeformOptions short_options() {
   shape::DeformOptions o;
   o.views = 16;
   o.stages = {{32, 1e-4, 80}, {64, 2.5e-5, 70}};
-  o.thin_stages.clear();  // the tests that want them set them (a 512² stage is slow)
+  // The tests that want the thin path's extras set them (a 512² stage is slow; a restart doubles the
+  // conversion, and a short schedule on a box can take the thin path).
+  o.thin_stages.clear();
+  o.thin_restarts = 0;
+  o.thin_polish_steps = 0;
   return o;
 }
 
@@ -595,13 +601,12 @@ TEST(ThinPartShapes, AreThinDeterministicAndWellFormed) {
   EXPECT_GT(fill(shapes[2], 0, 90), 0.08) << "car, side";
 }
 
-// One 40-step stage at 32² and a coarse outer surface, one run: the thin-part tests' options.
+// One 40-step stage at 32² and a coarse outer surface: the thin-part tests' options.
 shape::DeformOptions one_stage_options() {
   auto o = short_options();
   o.stages = {{32, 1e-4, 40}};
   o.surface_views = 24;
   o.surface_resolution = 128;
-  o.thin_restarts = 0;
   return o;
 }
 
@@ -747,6 +752,41 @@ TEST(DeformToTemplate, ThinRestartsKeepTheRunOfTheHighestTrainingIoU) {
   EXPECT_EQ(b.V, shape::deform_to_template(B, BF, T, TF, o).V);
   restarted.thin_restarts = -1;
   EXPECT_THROW(shape::deform_to_template(B, BF, T, TF, restarted), shape::Error);
+}
+
+TEST(DeformToTemplate, ThinPartsEndWithACleanDescent) {
+  Eigen::MatrixXd T;
+  Eigen::MatrixXi TF;
+  shape::load_template("", T, TF);
+  auto o = one_stage_options();
+  o.repeat_below_iou = 0.95;
+  o.max_stage_repeats = 0;
+  const auto air = shape::make_thin_part_shapes()[0];
+  const auto plain = shape::deform_to_template(air.V, air.F, T, TF, o);
+  ASSERT_TRUE(plain.thin_parts);
+  ASSERT_TRUE(plain.untangle.clean());
+  EXPECT_EQ(plain.polish.steps, 0);
+  auto polished = o;
+  polished.thin_polish_steps = 20;
+  const auto p = shape::deform_to_template(air.V, air.F, T, TF, polished);
+  // The same conversion up to the final repair, then 20 more steps that lower the loss and stay clean.
+  EXPECT_EQ(p.untangle.flipped_before, plain.untangle.flipped_before);
+  EXPECT_EQ(p.polish.steps, 20);
+  EXPECT_EQ(p.iterations, plain.iterations + 20);
+  EXPECT_LT(p.polish.loss_after, p.polish.loss_before);
+  EXPECT_GT((p.V - plain.V).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_EQ(shape::count_flipped_faces(T, p.V, TF), 0);
+  EXPECT_EQ(shape::count_self_intersections(p.V, TF), 0);
+  // A box takes no thin path: no descent, the same result.
+  Eigen::MatrixXd B;
+  Eigen::MatrixXi BF;
+  box({0.9, 0.6, 2.0}, B, BF);
+  o.repeat_below_iou = polished.repeat_below_iou = 0.5;
+  const auto b = shape::deform_to_template(B, BF, T, TF, polished);
+  EXPECT_EQ(b.polish.steps, 0);
+  EXPECT_EQ(b.V, shape::deform_to_template(B, BF, T, TF, o).V);
+  polished.thin_polish_lr = 0;
+  EXPECT_THROW(shape::deform_to_template(B, BF, T, TF, polished), shape::Error);
 }
 
 // Checks that untangle's result is clean, by eval's counters, and its figures are those of (V, out).
@@ -1084,4 +1124,109 @@ TEST(SurfaceAttraction, QueryIntervalKeepsTheNearestPointsBetweenQueries) {
   EXPECT_GT(std::abs(full - fixed), 1e-3);
   EXPECT_NEAR(second.accumulate(Y), full, 1e-14);  // the third call queries
   EXPECT_THROW(second.set_query_interval(0), shape::Error);
+}
+
+// ½‖X − target‖², the objective of the clean-descent tests.
+shape::ObjectiveGradient towards(const Eigen::MatrixXd& target) {
+  return [target](const Eigen::MatrixXd& X, Eigen::MatrixXd& G) {
+    G = X - target;
+    return 0.5 * G.squaredNorm();
+  };
+}
+
+TEST(CleanDescent, IsAdamWhereNothingFoldsOrCrosses) {
+  Eigen::MatrixXd T, V;
+  Eigen::MatrixXi F;
+  shape::load_template("", T, F);
+  const Eigen::MatrixXd target = 1.2 * T;  // growing a sphere folds nothing
+  shape::CleanDescentOptions o;
+  o.steps = 30;
+  o.lr = 1e-3;
+  const auto r = shape::clean_descent(T, F, T, {}, o, towards(target), V);
+  // The reference: the same Adam steps with no check at all.
+  Eigen::MatrixXd X = T, G;
+  shape::Adam adam(o.beta1, o.beta2);
+  for (int it = 0; it < o.steps; ++it) {
+    towards(target)(X, G);
+    adam.step(X, G, o.lr);
+  }
+  EXPECT_EQ(V, X);
+  EXPECT_EQ(r.steps, 30);
+  EXPECT_EQ(r.undone, 0);
+  EXPECT_EQ(r.loss_before, 0.5 * (T - target).squaredNorm());
+  EXPECT_EQ(r.loss_after, 0.5 * (X - target).squaredNorm());
+  EXPECT_LT(r.loss_after, r.loss_before);
+  shape::CleanDescentOptions none = o;
+  none.steps = 0;
+  V.setConstant(T.rows(), 3, 7.0);  // overwritten
+  EXPECT_EQ(shape::clean_descent(T, F, T, {}, none, towards(target), V).steps, 0);
+  EXPECT_EQ(V, T);
+}
+
+TEST(CleanDescent, NeverLeavesAFlippedFaceOrACrossing) {
+  Eigen::MatrixXd T, V;
+  Eigen::MatrixXi F;
+  shape::load_template("", T, F);
+  const Eigen::VectorXi mirror = shape::mirror_map(T, F).vertex;
+  // Pulling the sphere's top half down through its bottom: unchecked, the descent turns faces over and
+  // crosses the sheets.
+  Eigen::MatrixXd target = T;
+  for (Eigen::Index v = 0; v < T.rows(); ++v)
+    if (T(v, 1) > 0) target(v, 1) = -1.5 * T(v, 1);
+  shape::CleanDescentOptions o;
+  o.steps = 60;
+  o.lr = 0.02;
+  Eigen::MatrixXd X = T, G;
+  shape::Adam adam(o.beta1, o.beta2);
+  for (int it = 0; it < o.steps; ++it) {
+    towards(target)(X, G);
+    adam.step(X, G, o.lr);
+  }
+  ASSERT_GT(shape::count_flipped_faces(T, X, F) + shape::count_self_intersections(X, F), 0);
+  const auto r = shape::clean_descent(T, F, T, mirror, o, towards(target), V);
+  EXPECT_EQ(shape::count_flipped_faces(T, V, F), 0);
+  EXPECT_EQ(shape::count_self_intersections(V, F), 0);
+  EXPECT_EQ(r.steps, 60);
+  EXPECT_GT(r.undone, 0);
+  EXPECT_LT(r.loss_after, 0.8 * r.loss_before);  // it still went far down
+  expect_mirror_symmetric(V, mirror);            // the target is symmetric, and so is every step
+  Eigen::MatrixXd again;
+  shape::clean_descent(T, F, T, mirror, o, towards(target), again);
+  EXPECT_EQ(again, V);  // deterministic
+}
+
+TEST(CleanDescent, RefusesAnUncleanStartAndBadOptionsAndStopsWhereTheObjectiveIsNotFinite) {
+  Eigen::MatrixXd T, V;
+  Eigen::MatrixXi F;
+  shape::load_template("", T, F);
+  shape::CleanDescentOptions o;
+  o.steps = 10;
+  const auto zero = towards(T);
+  Eigen::MatrixXd flipped = T;
+  flipped.col(0) *= -1;  // every face turned over
+  EXPECT_THROW(shape::clean_descent(flipped, F, T, {}, o, zero, V), shape::Error);
+  const std::vector<std::function<void(shape::CleanDescentOptions&)>> breakers = {
+      [](shape::CleanDescentOptions& b) { b.steps = -1; }, [](shape::CleanDescentOptions& b) { b.lr = 0; },
+      [](shape::CleanDescentOptions& b) { b.lr = std::nan(""); },
+      [](shape::CleanDescentOptions& b) { b.beta1 = 1; }};
+  for (const auto& bad : breakers) {
+    auto b = o;
+    bad(b);
+    EXPECT_THROW(shape::clean_descent(T, F, T, {}, b, zero, V), shape::Error);
+  }
+  EXPECT_THROW(shape::clean_descent(T, F, T, Eigen::VectorXi::Zero(3), o, zero, V), shape::Error);
+  EXPECT_THROW(shape::clean_descent(T.topRows(10), F, T, {}, o, zero, V), shape::Error);
+  // The fourth evaluation is not finite: three steps taken, the mesh of the third kept.
+  int calls = 0;
+  const Eigen::MatrixXd target = 1.2 * T;
+  const shape::ObjectiveGradient failing = [&](const Eigen::MatrixXd& X, Eigen::MatrixXd& G) {
+    const double loss = towards(target)(X, G);
+    return ++calls == 4 ? std::nan("") : loss;
+  };
+  const auto r = shape::clean_descent(T, F, T, {}, o, failing, V);
+  EXPECT_EQ(r.steps, 3);
+  o.steps = 3;
+  Eigen::MatrixXd W;
+  shape::clean_descent(T, F, T, {}, o, towards(target), W);
+  EXPECT_EQ(V, W);
 }

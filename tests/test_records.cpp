@@ -75,6 +75,7 @@ shape::ConversionRecord conversion_record() {
   c.cpu_seconds = 1.25;
   c.quality = {0.9, true, 0L, 2, 3};
   c.quality.final_repair = {3, 5, 2, 1, 7, 2, 9, 14, 0.025};  // not clean: 2 pairs, 1 face left
+  c.quality.clean_descent = {200, 37, 0.25, 0.125};
   c.thin_parts = true;
   c.runs = {{0, 0.9, true, false}, {1, 0.95, true, true}, {2, 0.97, false, false}};
   return c;

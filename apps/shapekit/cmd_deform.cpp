@@ -41,11 +41,11 @@ struct Options {
   int views = 0, res = 0, iters = 0, threads = 2, views_per_iteration = -1, surface_views = 0,
       surface_res = 0, plateau_window = -1, surface_query_interval = 0, orientation_repair_rounds = -1,
       max_stage_repeats = -1, untangle_rounds = -1, completeness_samples = 0, completeness_stages = 0,
-      completeness_query_interval = 0, thin_views = -1, thin_restarts = -1;
+      completeness_query_interval = 0, thin_views = -1, thin_restarts = -1, thin_polish_steps = -1;
   double surface_weight = -1, repeat_below_iou = -1, plateau_min_gain = -1, orientation_weight = -1,
          repeat_min_gain = -1, laplacian_weight = -1, flatten_weight = -1, thin_laplacian_weight = -1,
          thin_flatten_weight = -1, completeness_weight = -1, completeness_inside_weight = -1,
-         thin_camera_distance = 0, thin_viewing_angle = 0;
+         thin_camera_distance = 0, thin_viewing_angle = 0, thin_polish_lr = 0;
   unsigned seed = 0;
   bool reference = false, no_symmetry = false, full_surface_queries = false;
   shape::PrepareOptions prepare;
@@ -70,6 +70,8 @@ shape::DeformOptions make_options(const Options& o) {
   if (o.untangle_rounds >= 0) d.untangle_rounds = o.untangle_rounds;
   if (o.thin_views >= 0) d.thin_views = o.thin_views;
   if (o.thin_restarts >= 0) d.thin_restarts = o.thin_restarts;
+  if (o.thin_polish_steps >= 0) d.thin_polish_steps = o.thin_polish_steps;
+  if (o.thin_polish_lr > 0) d.thin_polish_lr = o.thin_polish_lr;
   if (o.thin_camera_distance > 0) d.thin_camera_distance = o.thin_camera_distance;
   if (o.thin_viewing_angle > 0) d.thin_viewing_angle_deg = o.thin_viewing_angle;
   if (o.thin_stages == "none")
@@ -245,8 +247,16 @@ shapekit::Command cmd(
           ->check(shapekit::finite_range(0.01, 89.99));
       app.add_option("--thin-restarts", o->thin_restarts,
                      "once a conversion took the thin path, run it this many more times with the next seeds "
-                     "and keep the run of the highest training IoU (0: one run; default 3)")
+                     "and keep the run of the highest training IoU (0: one run; default 1)")
           ->check(shapekit::int_range(0, 1000));
+      app.add_option(
+             "--thin-polish-steps", o->thin_polish_steps,
+             "thin parts: steps after the final repair that win back silhouette fit and keep the mesh "
+             "clean (0: none; default 200)")
+          ->check(shapekit::int_range(0, 100000));
+      app.add_option("--thin-polish-lr", o->thin_polish_lr,
+                     "learning rate of the --thin-polish-steps, normalized units (default 2.5e-4)")
+          ->check(shapekit::finite_range(1e-9, 1.0));
       app.add_option("--untangle-rounds", o->untangle_rounds,
                      "rounds of the final repair (local untangling) removing flipped faces and "
                      "self-intersections left after the orientation repair (0: none; default 60; "

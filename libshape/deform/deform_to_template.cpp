@@ -15,6 +15,7 @@
 #include "libshape/core/thread_cpu_seconds.h"
 #include "libshape/deform/adam.h"
 #include "libshape/deform/camera_angles.h"
+#include "libshape/deform/clean_descent.h"
 #include "libshape/deform/deform_objective.h"
 #include "libshape/deform/loss_plateau.h"
 #include "libshape/deform/untangle.h"
@@ -140,10 +141,12 @@ void validate_deform_options(const DeformOptions& o) {
   if (!(o.stage_end_lr > 0 && o.stage_end_lr <= 1)) throw Error("deform: stage_end_lr must be in (0, 1]");
   if (!(o.repeat_below_iou >= 0 && o.repeat_below_iou <= 1) || !(o.repeat_min_gain >= 0) ||
       !std::isfinite(o.repeat_min_gain) || o.max_stage_repeats < 0 || o.untangle_rounds < 0 ||
-      o.thin_restarts < 0)
+      o.thin_restarts < 0 || o.thin_polish_steps < 0)
     throw Error(
         "deform: repeat_below_iou must be in [0, 1], repeat_min_gain finite and ≥ 0, max_stage_repeats, "
-        "untangle_rounds and thin_restarts ≥ 0");
+        "untangle_rounds, thin_restarts and thin_polish_steps ≥ 0");
+  if (!(o.thin_polish_lr > 0) || !std::isfinite(o.thin_polish_lr))
+    throw Error("deform: thin_polish_lr must be positive and finite");
   if (o.plateau_window < 0 || !(o.plateau_min_gain >= 0) || !std::isfinite(o.plateau_min_gain))
     throw Error("deform: plateau_window must be ≥ 0 and plateau_min_gain finite and ≥ 0");
   if (!(o.init_fill > 0 && o.init_fill < 1)) throw Error("deform: init_fill must be in (0, 1)");
@@ -380,6 +383,23 @@ DeformResult deform_once(const Eigen::MatrixXd& cadV, const Eigen::MatrixXi& cad
     r.untangle = untangle(V, templF, templV, mirror, u, clean);
     r.untangle.max_displacement /= r.scale;  // normalized units → metres
     V = clean;
+  }
+  if (r.thin_parts && o.thin_polish_steps > 0 && r.untangle.clean()) {
+    // The repairs moved vertices without regard to the silhouettes: back down the objective, clean.
+    objective.set_orientation_weight(o.orientation_weight);
+    CleanDescentOptions polish;
+    polish.steps = o.thin_polish_steps;
+    polish.lr = o.thin_polish_lr;
+    polish.beta1 = o.beta1;
+    polish.beta2 = o.beta2;
+    const ObjectiveGradient gradient = [&](const Eigen::MatrixXd& X, Eigen::MatrixXd& G) {
+      loss = objective.evaluate(X, next_views(), G);
+      return loss.total;
+    };
+    Eigen::MatrixXd polished;
+    r.polish = clean_descent(V, templF, templV, mirror, polish, gradient, polished);
+    r.iterations += r.polish.steps;
+    V = polished;
   }
   r.iou_loss = loss.iou;
   r.laplacian_loss = loss.laplacian;

@@ -28,6 +28,7 @@
 
 #include <Eigen/Core>
 
+#include "libshape/deform/clean_descent.h"
 #include "libshape/deform/shrink_wrap.h"
 #include "libshape/deform/untangle.h"
 #include "libshape/mesh/sagittal_plane.h"
@@ -160,10 +161,18 @@ struct DeformOptions {
   // Thin parts: once a run took the thin path, the conversion is run this many more times with the seeds
   // seed + 1, seed + 2, … (other per-step view draws and completeness samples), and of the runs that took
   // the thin path the one with the highest train_iou (at the thin stages' last resolution) is kept, the
-  // earliest on a tie. Thin-part conversions vary with the seed by up to ±0.01 IoU, and the training IoU
-  // orders the runs as the evaluation's views do (docs/conversion.md, "Thin parts", fifth round). 0: one
-  // run. Cars never take the thin path, so they are converted once.
-  int thin_restarts = 3;
+  // earliest on a tie. Thin-part conversions vary with the seed by up to ±0.015 IoU, and the training IoU
+  // orders the runs as the evaluation's views do; one restart gives most of what three give, at half
+  // their cost (docs/conversion.md, "Thin parts", fifth round). 0: one run. Cars never take the thin
+  // path, so they are converted once.
+  int thin_restarts = 1;
+  // Thin parts: after the final repair, when it left the mesh clean, this many steps of the objective at
+  // the last stage (the orientation barrier back at orientation_weight) that keep it clean
+  // (deform/clean_descent.h), in the vertices at this learning rate (normalized units, the CAD's longest
+  // extent 1). The repairs move the edges of thin parts, which their silhouettes are made of; these steps
+  // win back most of what they cost (docs/conversion.md, "Thin parts", fifth round). 0: none.
+  int thin_polish_steps = 200;
+  double thin_polish_lr = 2.5e-4;
   // The thin stages' training views when thin_views > 0: (mirror-paired) sphere cameras as the `views`
   // ones, at this distance and half field of view (normalized units, the CAD's longest extent 1); 0: the
   // schedule's views go on. The evaluation's views (eval/evaluate_conversion.h) are closer and wider than
@@ -247,9 +256,11 @@ struct DeformResult {
   // Every run, in the order run (the first with `seed` itself), when thin_restarts > 0 and the first run
   // took the thin path; empty otherwise. The other fields are the kept run's, but for the times.
   std::vector<DeformRun> runs;
-  double seconds = 0;             // wall time of the optimization (all runs)
-  double cpu_seconds = 0;         // CPU time of the calling thread (all of it when views run serially,
-                                  // as inside a parallel loop over cars; all runs)
+  // The thin parts' clean descent after the final repair (steps part of `iterations`); zeros when none ran.
+  CleanDescentResult polish;
+  double seconds = 0;      // wall time of the optimization (all runs)
+  double cpu_seconds = 0;  // CPU time of the calling thread (all of it when views run serially,
+                           // as inside a parallel loop over cars; all runs)
 };
 
 // Throws shape::Error naming the option when one is out of range: views < 1, views_per_iteration < 0, no
@@ -262,7 +273,8 @@ struct DeformResult {
 // stage_end_lr outside (0, 1], a thin stage out of range as a stage, thin_views < 0, thin_camera_distance not
 // positive and finite, thin_viewing_angle_deg outside (0, 90), a camera angle not finite or at distance ≤ 0, repeat_below_iou outside
 // [0, 1], repeat_min_gain negative or not finite, max_stage_repeats < 0, a thin-part weight negative or not
-// finite, untangle_rounds < 0, thin_restarts < 0, init_fill outside (0, 1), or the
+// finite, untangle_rounds < 0, thin_restarts < 0, thin_polish_steps < 0, thin_polish_lr not positive and
+// finite, init_fill outside (0, 1), or the
 // shrink wrap on with iterations < 0, step outside (0, 1] or relax outside [0, 1], orientation_margin
 // outside [0, 1), orientation_repair_rounds or orientation_repair_steps < 0, or init Shape with an
 // init_shape that is not finite, has fewer than 4 vertices or a flat bounding box (deform_to_template also

@@ -43,7 +43,8 @@ ConversionRecord make_conversion_record(const std::string& input, const std::str
                r.flipped_before_repair,
                r.repair_steps,
                r.mirror_plane,
-               r.untangle};
+               r.untangle,
+               r.polish};
   return c;
 }
 

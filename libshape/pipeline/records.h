@@ -54,6 +54,8 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(UntangleResult, self_intersections_before, fl
 
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(DeformRun, seed, train_iou, thin_parts, kept)
 
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(CleanDescentResult, steps, undone, loss_before, loss_after)
+
 struct ConversionQuality {
   double train_iou = 0;  // DeformResult::train_iou
   bool closed = false;
@@ -70,10 +72,13 @@ struct ConversionQuality {
   // in metres; its self_intersections and flipped are what it left, counted where it ran (the normalized
   // frame), flipped_faces and self_intersections above those of the mesh as written.
   UntangleResult final_repair;
+  // DeformResult::polish: the thin parts' clean descent after the final repair (deform/clean_descent.h),
+  // all zeros when none ran.
+  CleanDescentResult clean_descent;
 };
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ConversionQuality, train_iou, closed, genus, flipped_faces,
                                    self_intersections, cad_mirror_iou, flipped_before_repair, repair_steps,
-                                   mirror_plane, final_repair)
+                                   mirror_plane, final_repair, clean_descent)
 
 struct ConversionRecord {
   std::string input;           // the CAD file
