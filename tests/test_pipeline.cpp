@@ -160,6 +160,12 @@ TEST(BuildPresets, ParseSchedules) {
   EXPECT_EQ(d.stages[1].resolution, 64);
   EXPECT_DOUBLE_EQ(d.stages[1].sigma, 1e-4);
   EXPECT_EQ(d.stages[1].iterations, 5);
+  // A stage list is the whole schedule: none of the thin path's extras, which the default has.
+  EXPECT_TRUE(d.thin_stages.empty());
+  EXPECT_EQ(d.thin_restarts, 0);
+  EXPECT_EQ(d.thin_polish_steps, 0);
+  EXPECT_GT(shape::deform_preset("default").thin_restarts, 0);
+  EXPECT_GT(shape::deform_preset("default").thin_polish_steps, 0);
   for (const char* bad : {"", "fast", "32:4e-4", "32:4e-4:10,", "32:-1:10", "32:4e-4:10x"})
     EXPECT_THROW(shape::deform_preset(bad), shape::Error) << bad;
   EXPECT_EQ(shape::eval_preset("quick").views, 24);

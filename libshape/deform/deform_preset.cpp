@@ -25,9 +25,13 @@ DeformOptions named_preset(const std::string& text) {
     o.repeat_below_iou = 0.0;  // a smoke run's cost stays fixed
     return o;
   }
-  // Stages given one by one are the whole schedule: no thin stages unless asked for (--thin-stages).
+  // Stages given one by one are the whole schedule: no thin stages, restarts or clean descent unless asked
+  // for (--thin-stages, --thin-restarts, --thin-polish-steps). Short test and smoke schedules end their
+  // rounds below repeat_below_iou and would otherwise take the whole thin path at several times the cost.
   o.stages.clear();
   o.thin_stages.clear();
+  o.thin_restarts = 0;
+  o.thin_polish_steps = 0;
   std::stringstream list(text);
   std::string item;
   while (std::getline(list, item, ',')) {

@@ -2,8 +2,9 @@
 // Named conversion schedules, for the command line and the pipeline: "quick" (12 views, 32² then 64², 100
 // steps, the 3D term's outer surface from 24 views at 256²: smoke runs and the tests), "default"
 // (DeformOptions' defaults), "reference" (SoftRas's demo_deform, reference_deform_options), or explicit
-// stages "RES:SIGMA:ITERS[,RES:SIGMA:ITERS...]" on the default options without their thin stages (the list is
-// the whole schedule; DeformOptions::thin_stages). symmetry false (`--no-symmetry`)
+// stages "RES:SIGMA:ITERS[,RES:SIGMA:ITERS...]" on the default options without their thin stages, restarts
+// and clean descent (the list is the whole schedule; DeformOptions::thin_stages, thin_restarts,
+// thin_polish_steps). symmetry false (`--no-symmetry`)
 // turns symmetric conversion off and gives "default" and stage lists the non-symmetric default of 32 views
 // (the symmetric default's 64 are 32 mirror pairs, rendering one of each), so that `--no-symmetry` converts
 // as shapekit did before symmetric conversion.
