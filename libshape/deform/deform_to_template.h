@@ -170,7 +170,7 @@ struct DeformOptions {
   // the last stage (the orientation barrier back at orientation_weight) that keep it clean
   // (deform/clean_descent.h), in the vertices at this learning rate (normalized units, the CAD's longest
   // extent 1). The repairs move the edges of thin parts, which their silhouettes are made of; these steps
-  // win back most of what they cost (docs/conversion.md, "Thin parts", fifth round). 0: none.
+  // win back about half of what they cost (docs/conversion.md, "Thin parts", fifth round). 0: none.
   int thin_polish_steps = 200;
   double thin_polish_lr = 2.5e-4;
   // The thin stages' training views when thin_views > 0: (mirror-paired) sphere cameras as the `views`
