@@ -610,6 +610,12 @@ shape::DeformOptions one_stage_options() {
   return o;
 }
 
+// The thin-part tests' options with a bar the aircraft's one round ends below: the thin path, no repeat.
+shape::DeformOptions thin_path_options() {
+  auto o = thin_path_options();
+  return o;
+}
+
 TEST(DeformToTemplate, RepeatsStagesOnlyWhileFarFromConverged) {
   Eigen::MatrixXd T;
   Eigen::MatrixXi TF;
@@ -658,9 +664,7 @@ TEST(DeformToTemplate, ThinStagesRunOnlyOnThinParts) {
   Eigen::MatrixXd T;
   Eigen::MatrixXi TF;
   shape::load_template("", T, TF);
-  auto o = one_stage_options();
-  o.repeat_below_iou = 0.95;
-  o.max_stage_repeats = 0;
+  auto o = thin_path_options();
   const auto air = shape::make_thin_part_shapes()[0];
   const auto r = shape::deform_to_template(air.V, air.F, T, TF, o);
   ASSERT_TRUE(r.thin_parts);
@@ -704,9 +708,7 @@ TEST(DeformToTemplate, ThinRestartsKeepTheRunOfTheHighestTrainingIoU) {
   Eigen::MatrixXd T;
   Eigen::MatrixXi TF;
   shape::load_template("", T, TF);
-  auto o = one_stage_options();
-  o.repeat_below_iou = 0.95;
-  o.max_stage_repeats = 0;
+  auto o = thin_path_options();
   o.thin_stages = {{64, 2.5e-5, 10}};
   o.seed = 7;
   const auto air = shape::make_thin_part_shapes()[0];
@@ -758,9 +760,7 @@ TEST(DeformToTemplate, ThinPartsEndWithACleanDescent) {
   Eigen::MatrixXd T;
   Eigen::MatrixXi TF;
   shape::load_template("", T, TF);
-  auto o = one_stage_options();
-  o.repeat_below_iou = 0.95;
-  o.max_stage_repeats = 0;
+  auto o = thin_path_options();
   const auto air = shape::make_thin_part_shapes()[0];
   const auto plain = shape::deform_to_template(air.V, air.F, T, TF, o);
   ASSERT_TRUE(plain.thin_parts);
