@@ -612,7 +612,9 @@ shape::DeformOptions one_stage_options() {
 
 // The thin-part tests' options with a bar the aircraft's one round ends below: the thin path, no repeat.
 shape::DeformOptions thin_path_options() {
-  auto o = thin_path_options();
+  auto o = one_stage_options();
+  o.repeat_below_iou = 0.95;
+  o.max_stage_repeats = 0;
   return o;
 }
 
