@@ -172,6 +172,46 @@ TEST(MirrorMap, AsymmetryIsTheMeanMirrorDistance) {
   EXPECT_NEAR(mirror_asymmetry(W, m.vertex, 0.1), 0.0, 1e-12);
 }
 
+TEST(MirrorMap, WriteMirrorImagesCopiesTheSmallerIdOfEachNamedPair) {
+  Eigen::MatrixXd V;
+  Eigen::MatrixXi F;
+  make_spherified_cube(4, V, F);  // even: vertices on the plane x = 0
+  const MirrorMap m = mirror_map(V, F);
+  ASSERT_TRUE(m.symmetric());
+  ASSERT_GT(m.on_plane, 0);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> g(0.0, 0.05);
+  Eigen::MatrixXd W = V;
+  for (Eigen::Index i = 0; i < W.size(); ++i) W(i) += g(rng);
+  ASSERT_GT(mirror_asymmetry(W, m.vertex, 0.0), 0.01);
+  // One pair named by its larger id, one vertex on the plane: only those change.
+  int a = -1, p = -1;
+  for (int v = 0; v < V.rows() && (a < 0 || p < 0); ++v) {
+    if (m.vertex[v] > v && a < 0) a = v;
+    if (m.vertex[v] == v && p < 0) p = v;
+  }
+  Eigen::MatrixXd X = W;
+  write_mirror_images(m.vertex, {m.vertex[a], p}, X);
+  EXPECT_TRUE(X.row(a) == W.row(a));
+  EXPECT_TRUE(X.row(m.vertex[a]) == Eigen::RowVector3d(-W(a, 0), W(a, 1), W(a, 2)));
+  EXPECT_EQ(X(p, 0), 0.0);
+  EXPECT_EQ(X(p, 1), W(p, 1));
+  int changed = 0;
+  for (int v = 0; v < V.rows(); ++v) changed += X.row(v) != W.row(v);
+  EXPECT_EQ(changed, 2);
+  // Every vertex named: exactly symmetric, the smaller ids untouched; an empty map changes nothing.
+  std::vector<int> all(V.rows());
+  for (int v = 0; v < V.rows(); ++v) all[v] = v;
+  X = W;
+  write_mirror_images(m.vertex, all, X);
+  EXPECT_EQ(mirror_asymmetry(X, m.vertex, 0.0), 0.0);
+  for (int v = 0; v < V.rows(); ++v)
+    if (m.vertex[v] > v) EXPECT_TRUE(X.row(v) == W.row(v)) << v;
+  X = W;
+  write_mirror_images(Eigen::VectorXi(), all, X);
+  EXPECT_TRUE(X == W);
+}
+
 TEST(MirrorMap, BadInputThrows) {
   Eigen::MatrixXd V;
   Eigen::MatrixXi F;

@@ -1,11 +1,13 @@
 #include "libshape/deform/clean_descent.h"
 
 #include <cmath>
+#include <numeric>
 #include <vector>
 
 #include "libshape/core/error.h"
 #include "libshape/deform/adam.h"
 #include "libshape/eval/mesh_quality.h"
+#include "libshape/template/mirror_map.h"
 
 namespace shape {
 
@@ -48,6 +50,8 @@ CleanDescentResult clean_descent(const Eigen::MatrixXd& V0, const Eigen::MatrixX
   Adam adam(o.beta1, o.beta2);
   Eigen::MatrixXd G, prev;
   std::vector<char> undone(n);
+  std::vector<int> all(n);
+  std::iota(all.begin(), all.end(), 0);
   for (int it = 0; it <= o.steps; ++it) {
     const double loss = objective(V, G);
     if (it == 0) r.loss_before = loss;
@@ -66,14 +70,7 @@ CleanDescentResult clean_descent(const Eigen::MatrixXd& V0, const Eigen::MatrixX
     }
     prev = V;
     adam.step(V, G, o.lr);
-    if (symmetric)
-      for (Eigen::Index v = 0; v < n; ++v) {
-        const int m = mirror[v];
-        if (m == v)
-          V(v, 0) = 0;
-        else if (m > v)
-          V.row(m) << -V(v, 0), V(v, 1), V(v, 2);
-      }
+    write_mirror_images(mirror, all, V);
     std::fill(undone.begin(), undone.end(), 0);
     for (std::vector<int> bad = defective_vertices(V, F, templV); !bad.empty();
          bad = defective_vertices(V, F, templV)) {

@@ -11,6 +11,7 @@
 #include "libshape/deform/adam.h"
 #include "libshape/deform/orientation_barrier.h"
 #include "libshape/eval/mesh_quality.h"
+#include "libshape/template/mirror_map.h"
 
 namespace shape {
 
@@ -37,21 +38,6 @@ Eigen::MatrixXd vertex_normals(const Eigen::MatrixXd& X, const Eigen::MatrixXi& 
   return N;
 }
 
-// Writes the mirror image of each vertex of `moved` about x = 0 onto its partner (mirror: empty, or the
-// template's vertex map), so the mesh stays exactly symmetric; vertices mapped to themselves go onto x = 0.
-void mirror_back(const std::vector<int>& moved, const Eigen::VectorXi& mirror, Eigen::MatrixXd& X) {
-  if (mirror.size() != X.rows()) return;
-  for (int v : moved) {
-    const int m = mirror[v];
-    if (m == v) {
-      X(v, 0) = 0;
-    } else if (m > v) {
-      X.row(m) = X.row(v);
-      X(m, 0) = -X(v, 0);
-    }
-  }
-}
-
 // One Jacobi umbrella pass: each vertex of `moved` goes the fraction t of the way to its neighbours' mean
 // (tangential: that vector less its component along N's row), the rest stay; mirror pairs then written
 // back as exact images about x = 0.
@@ -69,7 +55,7 @@ Eigen::MatrixXd umbrella_pass(const Eigen::MatrixXd& X, const std::vector<std::v
     }
     next.row(v) = X.row(v) + t * u;
   }
-  mirror_back(moved, mirror, next);
+  write_mirror_images(mirror, moved, next);
   return next;
 }
 
@@ -88,7 +74,7 @@ bool barrier_descent(const Eigen::MatrixXd& X, const Eigen::MatrixXi& F, const E
     barrier.accumulate(Y, 1.0, &G);
     for (int v : moved) g.row(v) = G.row(v);
     adam.step(Y, g, lr);
-    mirror_back(moved, mirror, Y);
+    write_mirror_images(mirror, moved, Y);
     if (it % 10 == 0) {
       Defects c = find_defects(Y, F, templV);
       if (c.count() < d.count() && c.pairs.size() <= d.pairs.size()) {

@@ -111,4 +111,16 @@ double mirror_asymmetry(const Eigen::MatrixXd& V, const Eigen::VectorXi& map, do
   return sum / static_cast<double>(V.rows());
 }
 
+void write_mirror_images(const Eigen::VectorXi& map, const std::vector<int>& vertices, Eigen::MatrixXd& X) {
+  if (map.size() != X.rows()) return;
+  for (int v : vertices) {
+    const int a = std::min(v, map[v]), b = std::max(v, map[v]);
+    if (a == b) {
+      X(a, 0) = 0;
+    } else {
+      X.row(b) << -X(a, 0), X(a, 1), X(a, 2);
+    }
+  }
+}
+
 }  // namespace shape

@@ -5,6 +5,7 @@
 // landmark table pair left and right keypoints. The default template (spherified cube) is exact about all
 // three axes; SoftRas's sphere_1352.obj, GSNet's template, has no mirror pairs.
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -45,5 +46,13 @@ MirrorMap mirror_map(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, double 
 // the template's mirror pairs exact. Throws shape::Error when map.size() != V.rows() or an entry is outside
 // [0, n).
 double mirror_asymmetry(const Eigen::MatrixXd& V, const Eigen::VectorXi& map, double plane_x);
+
+// Makes X (n×3, changed in place) exactly mirror-symmetric about x = 0 over the pairs of `map` (a
+// MirrorMap::vertex of X's topology, or empty: X is left as it is) that `vertices` names, by either of a
+// pair's two ids: the pair's vertex of the larger id becomes the image (−x, y, z) of the smaller's, and a
+// vertex mapped to itself goes onto x = 0. Precondition (not checked: the
+// callers validate their map once): map is empty or of size n with entries in [0, n) that form an
+// involution, and `vertices` in [0, n). Never throws.
+void write_mirror_images(const Eigen::VectorXi& map, const std::vector<int>& vertices, Eigen::MatrixXd& X);
 
 }  // namespace shape
