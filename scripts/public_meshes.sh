@@ -24,6 +24,9 @@ CLI=${SHAPEKIT:-$ROOT/build/bin/shapekit}
 #   ToyCar/*                     bmwcarit/ramses-composer    resources/meshes/ToyCar/                 CC0 (Khronos sample)
 #   quaternius/*.fbx             beep2bleep/FreeAssetsByKenneyNLandQuaternius @ dea756b,
 #                                "FreeModels by Quaternius[Patreon]/Vehicles/<pack>/FBX/<name>.fbx"   CC0 (Quaternius)
+#   other/hanweizhe_motorcycle.glb, other/hanweizhe_bicycle.glb
+#                                hanweizhe95/3d_models @ 0c9c069  motorcycle.glb, bicycle.glb      no licence stated:
+#                                measured here only, never redistributed
 # The ramses-composer copy of Cesium's milk truck is a test asset with altered node transforms (the root
 # rotated by an arbitrary quaternion, the rear axle scaled by (2, 0, 1.5)); derived/cesium_milk_truck.gltf
 # puts back the transforms of three.js's copy of the same Khronos model
@@ -63,6 +66,8 @@ ROWS=(
   "q_airliner|$Q/Commercial_Airplane.fbx|airliner|--up +y --front +x --unit cm"
   "q_jet|$Q/Military_Airplane.fbx|military jet|--up +y --front +z --unit cm"
   "q_private_plane|$Q/Private_plane.fbx|private plane|--up +y --front +z --unit cm"
+  "h_motorcycle|raw/other/hanweizhe_motorcycle.glb|motorcycle|--up +y"
+  "h_bicycle|raw/other/hanweizhe_bicycle.glb|bicycle|--up +y"
 )
 : > "$OUT/rows.tsv"
 for row in "${ROWS[@]}"; do
