@@ -1,10 +1,12 @@
 // Deformation: regularizer gradients, a short conversion of a synthetic and of a real car, bad input per car
 // in the CLI.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <random>
+#include <set>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -13,9 +15,11 @@
 #include "libshape/deform/adam.h"
 #include "libshape/deform/camera_angles.h"
 #include "libshape/deform/clean_descent.h"
+#include "libshape/deform/defect_region.h"
 #include "libshape/deform/deform_objective.h"
 #include "libshape/deform/deform_options_json.h"
 #include "libshape/deform/deform_to_template.h"
+#include "libshape/deform/local_repair.h"
 #include "libshape/deform/loss_plateau.h"
 #include "libshape/deform/mean_box_shape.h"
 #include "libshape/deform/mesh_regularizers.h"
@@ -720,14 +724,14 @@ TEST(DeformToTemplate, ThinRestartsKeepTheRunOfTheHighestTrainingIoU) {
   // The reference: each seed converted alone; the result is the one of the highest training IoU.
   ASSERT_EQ(r.runs.size(), 4u);
   int best = -1, kept = 0;
-  double cpu = 0;
+  double wall = 0;
   std::vector<shape::DeformResult> alone;
   for (int k = 0; k < 4; ++k) {
     auto single = o;
     single.seed = 7 + k;
     alone.push_back(shape::deform_to_template(air.V, air.F, T, TF, single));
     EXPECT_TRUE(alone[k].runs.empty());
-    cpu += alone[k].cpu_seconds;
+    wall += alone[k].seconds;
     EXPECT_EQ(r.runs[k].seed, 7u + k);
     EXPECT_EQ(r.runs[k].train_iou, alone[k].train_iou);
     EXPECT_EQ(r.runs[k].thin_parts, alone[k].thin_parts);
@@ -742,7 +746,10 @@ TEST(DeformToTemplate, ThinRestartsKeepTheRunOfTheHighestTrainingIoU) {
   EXPECT_EQ(r.V, alone[best].V);
   EXPECT_EQ(r.train_iou, alone[best].train_iou);
   EXPECT_EQ(r.stage_iou, alone[best].stage_iou);
-  EXPECT_GT(r.cpu_seconds, 0.5 * cpu);  // the times are all runs' (measured again, so not equal)
+  // The times are all runs' (measured again, so not equal; the wall, since the calling thread's CPU share of
+  // the renders varies with the machine's load): the kept run's alone would be about a quarter.
+  EXPECT_GT(r.seconds, 0.5 * wall);
+  EXPECT_GT(r.cpu_seconds, 0);
   // The seeds give different runs, so there was something to choose from.
   EXPECT_GT((alone[1].V - alone[0].V).cwiseAbs().maxCoeff(), 1e-6);
   // Deterministic; a box takes no thin path and is converted once, as without restarts.
@@ -1231,4 +1238,126 @@ TEST(CleanDescent, RefusesAnUncleanStartAndBadOptionsAndStopsWhereTheObjectiveIs
   Eigen::MatrixXd W;
   shape::clean_descent(T, F, T, {}, o, towards(target), W);
   EXPECT_EQ(V, W);
+}
+
+TEST(DefectRegion, GrowsByRingsAndClosesUnderTheMirror) {
+  Eigen::MatrixXd T;
+  Eigen::MatrixXi F;
+  shape::load_template("", T, F);
+  const Eigen::VectorXi mirror = shape::mirror_map(T, F).vertex;
+  const auto nbr = shape::edge_neighbours(F, T.rows());
+  for (const auto& around : nbr) EXPECT_GE(around.size(), 3u);  // a closed mesh: every vertex has a fan
+  int f = 0;
+  while (mirror[F(f, 0)] == F(f, 0) || mirror[F(f, 1)] == F(f, 1) || mirror[F(f, 2)] == F(f, 2) ||
+         T(F(f, 0), 0) < 0.3)
+    ++f;  // a face well off the mirror plane
+  std::vector<int> own = {F(f, 0), F(f, 1), F(f, 2)};
+  std::sort(own.begin(), own.end());
+  EXPECT_EQ(shape::defect_region(F, {f}, nbr, 0, {}), own);
+  // One ring: the face's vertices and every neighbour of theirs, nothing else.
+  std::set<int> ring(own.begin(), own.end());
+  for (int v : own) ring.insert(nbr[v].begin(), nbr[v].end());
+  const std::vector<int> one = shape::defect_region(F, {f}, nbr, 1, {});
+  EXPECT_EQ(std::set<int>(one.begin(), one.end()), ring);
+  EXPECT_TRUE(std::is_sorted(one.begin(), one.end()));
+  // With the mirror map: the set and its mirror image, twice the size for a face off the plane.
+  const std::vector<int> both = shape::defect_region(F, {f}, nbr, 1, mirror);
+  EXPECT_EQ(both.size(), 2 * one.size());
+  for (int v : both) EXPECT_TRUE(std::binary_search(both.begin(), both.end(), mirror[v])) << v;
+  EXPECT_TRUE(shape::defect_region(F, {}, nbr, 3, mirror).empty());
+}
+
+// The local repair's objective in the tests: the orientation barrier at 0.1 · 10^round, and a pull back
+// to `anchor` so that moving is not free.
+shape::RoundObjective barrier_and_anchor(const Eigen::MatrixXd& T, const Eigen::MatrixXi& F,
+                                         const Eigen::MatrixXd& anchor) {
+  return [T, F, anchor](const Eigen::MatrixXd& X, int round, Eigen::MatrixXd& G) {
+    const shape::OrientationBarrier barrier(T, F, 0.1, 1e-6);
+    G = X - anchor;
+    return 0.5 * G.squaredNorm() + barrier.accumulate(X, 0.1 * std::pow(10.0, round), &G);
+  };
+}
+
+TEST(LocalRepair, TurnsAVertexPushedPastItsNeighbourBackMovingOnlyItsRegion) {
+  Eigen::MatrixXd T, V;
+  Eigen::MatrixXi F;
+  shape::load_template("", T, F);
+  const Eigen::VectorXi mirror = shape::mirror_map(T, F).vertex;
+  int k = 0;
+  while (mirror[k] == k || std::abs(T(k, 0)) < 0.2) ++k;
+  // A vertex and its mirror image pushed sideways past a neighbour: the faces between turn over.
+  const int w = shape::edge_neighbours(F, T.rows())[k][0];
+  Eigen::MatrixXd V0 = T;
+  V0.row(k) = T.row(k) + 1.5 * (T.row(w) - T.row(k));
+  V0.row(mirror[k]) << -V0(k, 0), V0(k, 1), V0(k, 2);
+  const int flipped = shape::count_flipped_faces(T, V0, F);
+  ASSERT_GT(flipped, 0);
+  shape::LocalRepairOptions o;
+  o.rings = 2;
+  o.lr = 0.005;
+  const auto r = shape::local_orientation_repair(V0, F, T, mirror, o, barrier_and_anchor(T, F, V0), V);
+  EXPECT_EQ(r.flipped_before, flipped);
+  EXPECT_EQ(r.flipped, 0);
+  EXPECT_EQ(r.self_intersections, 0);
+  EXPECT_EQ(shape::count_flipped_faces(T, V, F), 0);
+  EXPECT_GE(r.rounds, 1);
+  EXPECT_EQ(r.steps, r.rounds * o.steps);
+  expect_mirror_symmetric(V, mirror);
+  // Only the vertices within the rings of the defective faces moved (they are all around k and its image).
+  std::vector<int> faces;
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int c = 0; c < 3; ++c)
+      if (F(f, c) == k || F(f, c) == mirror[k]) faces.push_back(static_cast<int>(f));
+  const std::vector<int> allowed =
+      shape::defect_region(F, faces, shape::edge_neighbours(F, T.rows()), o.rings + 1, mirror);
+  int moved = 0;
+  for (Eigen::Index v = 0; v < T.rows(); ++v)
+    if (V.row(v) != V0.row(v)) {
+      ++moved;
+      EXPECT_TRUE(std::binary_search(allowed.begin(), allowed.end(), static_cast<int>(v))) << v;
+    }
+  EXPECT_EQ(r.moved_vertices, moved);
+  EXPECT_GT(moved, 2);
+  EXPECT_NEAR(r.max_displacement, (V - V0).rowwise().norm().maxCoeff(), 1e-15);
+  EXPECT_NE(shape::describe_repair(r).find("local repair"), std::string::npos);
+  Eigen::MatrixXd again;
+  shape::local_orientation_repair(V0, F, T, mirror, o, barrier_and_anchor(T, F, V0), again);
+  EXPECT_EQ(again, V);  // deterministic
+}
+
+TEST(LocalRepair, LeavesACleanMeshBitForBitAndRefusesBadInput) {
+  Eigen::MatrixXd T, V;
+  Eigen::MatrixXi F;
+  shape::load_template("", T, F);
+  const shape::LocalRepairOptions o;
+  const auto objective = barrier_and_anchor(T, F, T);
+  V.setConstant(T.rows(), 3, 7.0);  // overwritten
+  const auto r = shape::local_orientation_repair(T, F, T, {}, o, objective, V);
+  EXPECT_EQ(V, T);
+  EXPECT_EQ(r.rounds, 0);
+  EXPECT_EQ(r.moved_vertices, 0);
+  EXPECT_EQ(shape::describe_repair(r), "");
+  const std::vector<std::function<void(shape::LocalRepairOptions&)>> breakers = {
+      [](shape::LocalRepairOptions& b) { b.rounds = -1; },
+      [](shape::LocalRepairOptions& b) { b.steps = 0; },
+      [](shape::LocalRepairOptions& b) { b.rings = -1; },
+      [](shape::LocalRepairOptions& b) { b.lr = 0; },
+      [](shape::LocalRepairOptions& b) { b.lr = std::nan(""); },
+      [](shape::LocalRepairOptions& b) { b.beta2 = 1; }};
+  for (const auto& bad : breakers) {
+    auto b = o;
+    bad(b);
+    EXPECT_THROW(shape::local_orientation_repair(T, F, T, {}, b, objective, V), shape::Error);
+  }
+  EXPECT_THROW(shape::local_orientation_repair(T.topRows(10), F, T, {}, o, objective, V), shape::Error);
+  EXPECT_THROW(shape::local_orientation_repair(T, F, T, Eigen::VectorXi::Zero(3), o, objective, V),
+               shape::Error);
+  // A defect to repair and an objective that turns non-finite: refused with a message, not a NaN mesh.
+  Eigen::MatrixXd flipped = T;
+  flipped.col(0) *= -1;
+  const shape::RoundObjective failing = [](const Eigen::MatrixXd& X, int, Eigen::MatrixXd& G) {
+    G = Eigen::MatrixXd::Zero(X.rows(), 3);
+    return std::nan("");
+  };
+  EXPECT_THROW(shape::local_orientation_repair(flipped, F, T, {}, o, failing, V), shape::Error);
 }

@@ -41,7 +41,8 @@ struct Options {
   int views = 0, res = 0, iters = 0, threads = 2, views_per_iteration = -1, surface_views = 0,
       surface_res = 0, plateau_window = -1, surface_query_interval = 0, orientation_repair_rounds = -1,
       max_stage_repeats = -1, untangle_rounds = -1, completeness_samples = 0, completeness_stages = 0,
-      completeness_query_interval = 0, thin_views = -1, thin_restarts = -1, thin_polish_steps = -1;
+      completeness_query_interval = 0, thin_views = -1, thin_restarts = -1, thin_polish_steps = -1,
+      thin_repair_rings = -2;  // −2: unset (−1 is a value)
   double surface_weight = -1, repeat_below_iou = -1, plateau_min_gain = -1, orientation_weight = -1,
          repeat_min_gain = -1, laplacian_weight = -1, flatten_weight = -1, thin_laplacian_weight = -1,
          thin_flatten_weight = -1, completeness_weight = -1, completeness_inside_weight = -1,
@@ -72,6 +73,7 @@ shape::DeformOptions make_options(const Options& o) {
   if (o.thin_restarts >= 0) d.thin_restarts = o.thin_restarts;
   if (o.thin_polish_steps >= 0) d.thin_polish_steps = o.thin_polish_steps;
   if (o.thin_polish_lr > 0) d.thin_polish_lr = o.thin_polish_lr;
+  if (o.thin_repair_rings >= -1) d.thin_repair_rings = o.thin_repair_rings;
   if (o.thin_camera_distance > 0) d.thin_camera_distance = o.thin_camera_distance;
   if (o.thin_viewing_angle > 0) d.thin_viewing_angle_deg = o.thin_viewing_angle;
   if (o.thin_stages == "none")
@@ -255,8 +257,13 @@ shapekit::Command cmd(
              "clean (0: none; default 200)")
           ->check(shapekit::int_range(0, 100000));
       app.add_option("--thin-polish-lr", o->thin_polish_lr,
-                     "learning rate of the --thin-polish-steps, normalized units (default 2.5e-4)")
+                     "learning rate of the --thin-polish-steps and of the local repair, normalized units "
+                     "(default 2.5e-4)")
           ->check(shapekit::finite_range(1e-9, 1.0));
+      app.add_option("--thin-repair-rings", o->thin_repair_rings,
+                     "thin parts: the orientation repair moves only the defective faces' vertices and this "
+                     "many rings around them (-1: the whole mesh, as without thin parts; default 4)")
+          ->check(shapekit::int_range(-1, 1000));
       app.add_option("--untangle-rounds", o->untangle_rounds,
                      "rounds of the final repair (local untangling) removing flipped faces and "
                      "self-intersections left after the orientation repair (0: none; default 60; "
@@ -311,7 +318,8 @@ shapekit::Command cmd(
               if (run.kept)
                 line += "\n      thin parts: kept the run of seed " + std::to_string(run.seed) + " of " +
                         std::to_string(j.runs.size()) + " (the highest training IoU)";
-            for (const std::string& note : {shape::describe_repair(j.quality.final_repair),
+            for (const std::string& note : {shape::describe_repair(j.quality.local_repair),
+                                            shape::describe_repair(j.quality.final_repair),
                                             shape::untangle_warning(j.quality.final_repair)})
               if (!note.empty()) line += "\n      " + note;
             if (j.quality.mirror_plane) {

@@ -58,16 +58,7 @@ CleanDescentResult clean_descent(const Eigen::MatrixXd& V0, const Eigen::MatrixX
     if (!std::isfinite(loss) || G.rows() != n || G.cols() != 3 || !G.allFinite()) break;
     r.loss_after = loss;
     if (it == o.steps) break;
-    if (symmetric) {
-      // x is odd across the plane, y and z even: the pair's mean keeps the two gradients mirror images.
-      const Eigen::MatrixXd g = G;
-      for (Eigen::Index v = 0; v < n; ++v) {
-        const int m = mirror[v];
-        G(v, 0) = m == v ? 0.0 : 0.5 * (g(v, 0) - g(m, 0));
-        G(v, 1) = 0.5 * (g(v, 1) + g(m, 1));
-        G(v, 2) = 0.5 * (g(v, 2) + g(m, 2));
-      }
-    }
+    symmetrize_gradient(mirror, G);
     prev = V;
     adam.step(V, G, o.lr);
     write_mirror_images(mirror, all, V);

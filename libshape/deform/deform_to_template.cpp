@@ -17,6 +17,7 @@
 #include "libshape/deform/camera_angles.h"
 #include "libshape/deform/clean_descent.h"
 #include "libshape/deform/deform_objective.h"
+#include "libshape/deform/local_repair.h"
 #include "libshape/deform/loss_plateau.h"
 #include "libshape/deform/untangle.h"
 #include "libshape/deform/vertex_parametrization.h"
@@ -147,6 +148,7 @@ void validate_deform_options(const DeformOptions& o) {
         "untangle_rounds, thin_restarts and thin_polish_steps ≥ 0");
   if (!(o.thin_polish_lr > 0) || !std::isfinite(o.thin_polish_lr))
     throw Error("deform: thin_polish_lr must be positive and finite");
+  if (o.thin_repair_rings < -1) throw Error("deform: thin_repair_rings must be ≥ −1");
   if (o.plateau_window < 0 || !(o.plateau_min_gain >= 0) || !std::isfinite(o.plateau_min_gain))
     throw Error("deform: plateau_window must be ≥ 0 and plateau_min_gain finite and ≥ 0");
   if (!(o.init_fill > 0 && o.init_fill < 1)) throw Error("deform: init_fill must be in (0, 1)");
@@ -356,8 +358,30 @@ DeformResult deform_once(const Eigen::MatrixXd& cadV, const Eigen::MatrixXi& cad
     }
   par.forward(displace, centre, V);
   r.flipped_before_repair = count_flipped_faces(templV, V, templF);
-  if (r.flipped_before_repair > 0 && o.orientation_repair_rounds > 0 && o.orientation_repair_steps > 0 &&
-      !o.stages.empty()) {
+  const bool repair = r.flipped_before_repair > 0 && o.orientation_repair_rounds > 0 &&
+                      o.orientation_repair_steps > 0 && !o.stages.empty();
+  if (repair && r.thin_parts && o.thin_repair_rings >= 0) {
+    LocalRepairOptions local;
+    local.rounds = o.orientation_repair_rounds;
+    local.steps = o.orientation_repair_steps;
+    local.rings = o.thin_repair_rings;
+    local.lr = o.thin_polish_lr;
+    local.beta1 = o.beta1;
+    local.beta2 = o.beta2;
+    std::vector<double> weights;  // ×10 a round, as the global repair raises it
+    for (double w = std::max(o.orientation_weight, 1e-3); static_cast<int>(weights.size()) < local.rounds;)
+      weights.push_back(w *= 10);
+    const RoundObjective raised = [&](const Eigen::MatrixXd& X, int round, Eigen::MatrixXd& G) {
+      objective.set_orientation_weight(weights[round]);
+      loss = objective.evaluate(X, next_views(), G);
+      return loss.total;
+    };
+    Eigen::MatrixXd repaired;
+    r.local_repair = local_orientation_repair(V, templF, templV, mirror, local, raised, repaired);
+    r.local_repair.max_displacement /= r.scale;  // normalized units → metres
+    r.iterations += r.local_repair.steps, r.repair_steps += r.local_repair.steps;
+    V = repaired;
+  } else if (repair) {
     double weight = std::max(o.orientation_weight, 1e-3);
     const double lr = o.lr * o.stage_end_lr;
     for (int round = 0; round < o.orientation_repair_rounds; ++round) {

@@ -29,6 +29,7 @@
 #include <Eigen/Core>
 
 #include "libshape/deform/clean_descent.h"
+#include "libshape/deform/local_repair.h"
 #include "libshape/deform/shrink_wrap.h"
 #include "libshape/deform/untangle.h"
 #include "libshape/mesh/sagittal_plane.h"
@@ -173,6 +174,13 @@ struct DeformOptions {
   // win back about half of what they cost (docs/conversion.md, "Thin parts", fifth round). 0: none.
   int thin_polish_steps = 200;
   double thin_polish_lr = 2.5e-4;
+  // Thin parts: the orientation repair after the stages moves only the vertices of the defective faces
+  // (flipped, or in a self-intersecting pair) and this many rings around them, in the vertices at
+  // thin_polish_lr (deform/local_repair.h; orientation_repair_rounds rounds of orientation_repair_steps
+  // steps, the barrier ×10 each round as in the global repair). The global repair moves the whole mesh
+  // and with it the edges of thin parts; this one wins back 0.004–0.010 IoU on the thin aircraft
+  // (docs/conversion.md, "Thin parts", seventh round). −1: the global repair, as without thin parts.
+  int thin_repair_rings = 4;
   // The thin stages' training views when thin_views > 0: (mirror-paired) sphere cameras as the `views`
   // ones, at this distance and half field of view (normalized units, the CAD's longest extent 1); 0: the
   // schedule's views go on. The evaluation's views (eval/evaluate_conversion.h) are closer and wider than
@@ -251,6 +259,9 @@ struct DeformResult {
   std::optional<SagittalPlane> mirror_plane;
   int flipped_before_repair = 0;  // faces flipped against the template after the stages
   int repair_steps = 0;           // Adam steps of the final orientation repair (part of `iterations`)
+  // The thin parts' local orientation repair (deform/local_repair.h, max_displacement in metres), run in
+  // place of the global one; zeros when none ran.
+  LocalRepairResult local_repair;
   bool thin_parts = false;        // a stage round ended below repeat_below_iou: thin-part weights used
   UntangleResult untangle;        // the final repair: what it found and did (max_displacement in metres)
   // Every run, in the order run (the first with `seed` itself), when thin_restarts > 0 and the first run
@@ -274,7 +285,7 @@ struct DeformResult {
 // positive and finite, thin_viewing_angle_deg outside (0, 90), a camera angle not finite or at distance ≤ 0, repeat_below_iou outside
 // [0, 1], repeat_min_gain negative or not finite, max_stage_repeats < 0, a thin-part weight negative or not
 // finite, untangle_rounds < 0, thin_restarts < 0, thin_polish_steps < 0, thin_polish_lr not positive and
-// finite, init_fill outside (0, 1), or the
+// finite, thin_repair_rings < −1, init_fill outside (0, 1), or the
 // shrink wrap on with iterations < 0, step outside (0, 1] or relax outside [0, 1], orientation_margin
 // outside [0, 1), orientation_repair_rounds or orientation_repair_steps < 0, or init Shape with an
 // init_shape that is not finite, has fewer than 4 vertices or a flat bounding box (deform_to_template also

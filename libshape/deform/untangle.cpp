@@ -9,6 +9,7 @@
 
 #include "libshape/core/error.h"
 #include "libshape/deform/adam.h"
+#include "libshape/deform/defect_region.h"
 #include "libshape/deform/orientation_barrier.h"
 #include "libshape/eval/mesh_quality.h"
 #include "libshape/template/mirror_map.h"
@@ -102,9 +103,7 @@ UntangleResult untangle(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, cons
     throw Error(
         "untangle: need rounds, ring, barrier_steps ≥ 0, barrier_margin in [0, 1), min_step and step in (0, "
         "1]");
-  std::vector<std::vector<int>> nbr(n);
-  for (Eigen::Index f = 0; f < F.rows(); ++f)
-    for (int k = 0; k < 3; ++k) nbr[F(f, k)].push_back(F(f, (k + 1) % 3));  // each edge once per side
+  const std::vector<std::vector<int>> nbr = edge_neighbours(F, n);
   std::vector<double> fractions;
   for (double t = o.min_step; t < 1; t *= 2) fractions.push_back(t);
   fractions.push_back(1.0);
@@ -121,25 +120,11 @@ UntangleResult untangle(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, cons
   r.flipped_before = static_cast<int>(d.flipped.size());
   std::vector<char> offending(F.rows(), 0);
   for (int round = 0; d.count() > 0 && round < o.rounds; ++round) {
-    std::vector<char> in(n, 0);
-    const auto add_face = [&](int f) {
-      offending[f] = 1;
-      for (int k = 0; k < 3; ++k) in[F(f, k)] = 1;
-    };
-    for (const auto& p : d.pairs) add_face(p[0]), add_face(p[1]);
-    for (int f : d.flipped) add_face(f);
-    for (int g = 0; g < o.ring + r.stalls; ++g) {
-      const std::vector<char> seed = in;
-      for (Eigen::Index v = 0; v < n; ++v)
-        if (seed[v])
-          for (int w : nbr[v]) in[w] = 1;
-    }
-    if (mirror.size() == n)
-      for (Eigen::Index v = 0; v < n; ++v)
-        if (in[v]) in[mirror[v]] = 1;
-    std::vector<int> moved;
-    for (Eigen::Index v = 0; v < n; ++v)
-      if (in[v]) moved.push_back(static_cast<int>(v));
+    std::vector<int> faces;
+    for (const auto& p : d.pairs) faces.push_back(p[0]), faces.push_back(p[1]);
+    faces.insert(faces.end(), d.flipped.begin(), d.flipped.end());
+    for (int f : faces) offending[f] = 1;
+    const std::vector<int> moved = defect_region(F, faces, nbr, o.ring + r.stalls, mirror);
     // The smallest move that removes a defect: the barrier before the umbrella, tangential before full,
     // short before long.
     bool accepted = false;

@@ -244,7 +244,8 @@ ConversionRecord convert_car(const Build& b, const Car& car, Source& how) {
           const std::string warning = asymmetry_warning(*r.mirror_plane);
           if (!warning.empty()) b.log.note(car.model.name + ": " + warning);
         }
-        for (const std::string& note : {describe_repair(r.untangle), untangle_warning(r.untangle)})
+        for (const std::string& note :
+             {describe_repair(r.local_repair), describe_repair(r.untangle), untangle_warning(r.untangle)})
           if (!note.empty()) b.log.note(car.model.name + ": " + note);
         write_obj(b.opt.out / rel, r.V, r.F);
         return std::make_pair(

@@ -42,6 +42,7 @@ ConversionRecord make_conversion_record(const std::string& input, const std::str
                r.cad_mirror_iou,
                r.flipped_before_repair,
                r.repair_steps,
+               r.local_repair,
                r.mirror_plane,
                r.untangle,
                r.polish};

@@ -56,6 +56,9 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(DeformRun, seed, train_iou, thin_parts, kept)
 
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(CleanDescentResult, steps, undone, loss_before, loss_after)
 
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(LocalRepairResult, rounds, steps, moved_vertices, flipped_before,
+                                   self_intersections_before, flipped, self_intersections, max_displacement)
+
 struct ConversionQuality {
   double train_iou = 0;  // DeformResult::train_iou
   bool closed = false;
@@ -65,6 +68,9 @@ struct ConversionQuality {
   double cad_mirror_iou = -1;     // DeformResult::cad_mirror_iou (−1: not a symmetric conversion)
   int flipped_before_repair = 0;  // DeformResult::flipped_before_repair
   int repair_steps = 0;           // DeformResult::repair_steps
+  // DeformResult::local_repair: the thin parts' local orientation repair (deform/local_repair.h),
+  // max_displacement in metres; all zeros when none ran (the global repair or none).
+  LocalRepairResult local_repair;
   // DeformResult::mirror_plane: the plane mirrored about, the box centre and the CAD's asymmetry figures
   // (mesh/sagittal_plane.h); null when the conversion was not symmetric.
   std::optional<SagittalPlane> mirror_plane;
@@ -78,7 +84,7 @@ struct ConversionQuality {
 };
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ConversionQuality, train_iou, closed, genus, flipped_faces,
                                    self_intersections, cad_mirror_iou, flipped_before_repair, repair_steps,
-                                   mirror_plane, final_repair, clean_descent)
+                                   local_repair, mirror_plane, final_repair, clean_descent)
 
 struct ConversionRecord {
   std::string input;           // the CAD file

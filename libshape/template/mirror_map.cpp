@@ -123,4 +123,15 @@ void write_mirror_images(const Eigen::VectorXi& map, const std::vector<int>& ver
   }
 }
 
+void symmetrize_gradient(const Eigen::VectorXi& map, Eigen::MatrixXd& G) {
+  if (map.size() != G.rows()) return;
+  const Eigen::MatrixXd g = G;
+  for (Eigen::Index v = 0; v < G.rows(); ++v) {
+    const int m = map[v];
+    G(v, 0) = m == v ? 0.0 : 0.5 * (g(v, 0) - g(m, 0));
+    G(v, 1) = 0.5 * (g(v, 1) + g(m, 1));
+    G(v, 2) = 0.5 * (g(v, 2) + g(m, 2));
+  }
+}
+
 }  // namespace shape

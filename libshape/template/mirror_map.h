@@ -55,4 +55,11 @@ double mirror_asymmetry(const Eigen::MatrixXd& V, const Eigen::VectorXi& map, do
 // involution, and `vertices` in [0, n). Never throws.
 void write_mirror_images(const Eigen::VectorXi& map, const std::vector<int>& vertices, Eigen::MatrixXd& X);
 
+// The gradient G (n×3, changed in place) of a function of a mesh, symmetrized over the mirror pairs of map
+// (as write_mirror_images; empty: G is left as it is): each vertex gets the mean of its own gradient and its
+// image's mirrored (x is odd across the plane, y and z even), so a step along G keeps a symmetric mesh
+// symmetric; a vertex mapped to itself keeps its y and z and gets 0 in x. Precondition as
+// write_mirror_images. Never throws (beyond allocation).
+void symmetrize_gradient(const Eigen::VectorXi& map, Eigen::MatrixXd& G);
+
 }  // namespace shape

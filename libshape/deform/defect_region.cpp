@@ -1,0 +1,34 @@
+#include "libshape/deform/defect_region.h"
+
+namespace shape {
+
+std::vector<std::vector<int>> edge_neighbours(const Eigen::MatrixXi& F, Eigen::Index n) {
+  std::vector<std::vector<int>> nbr(n);
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) nbr[F(f, k)].push_back(F(f, (k + 1) % 3));
+  return nbr;
+}
+
+std::vector<int> defect_region(const Eigen::MatrixXi& F, const std::vector<int>& faces,
+                               const std::vector<std::vector<int>>& nbr, int rings,
+                               const Eigen::VectorXi& mirror) {
+  const auto n = static_cast<Eigen::Index>(nbr.size());
+  std::vector<char> in(n, 0);
+  for (int f : faces)
+    for (int k = 0; k < 3; ++k) in[F(f, k)] = 1;
+  for (int g = 0; g < rings; ++g) {
+    const std::vector<char> seed = in;
+    for (Eigen::Index v = 0; v < n; ++v)
+      if (seed[v])
+        for (int w : nbr[v]) in[w] = 1;
+  }
+  if (mirror.size() == n)
+    for (Eigen::Index v = 0; v < n; ++v)
+      if (in[v]) in[mirror[v]] = 1;
+  std::vector<int> region;
+  for (Eigen::Index v = 0; v < n; ++v)
+    if (in[v]) region.push_back(static_cast<int>(v));
+  return region;
+}
+
+}  // namespace shape

@@ -1,0 +1,24 @@
+#pragma once
+// The vertices a local repair moves around a mesh's defects (deform/untangle.h, deform/local_repair.h): the
+// vertices of the offending faces and a few rings of their neighbours, closed under the mirror map so that a
+// symmetric mesh is moved symmetrically.
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace shape {
+
+// Each vertex's neighbours along the edges of F (m×3, a closed oriented manifold over n vertices): a face's
+// edge (a, b) gives b to a, so on such a mesh every neighbour appears once. Precondition (not checked):
+// indices in [0, n). Never throws (beyond allocation).
+std::vector<std::vector<int>> edge_neighbours(const Eigen::MatrixXi& F, Eigen::Index n);
+
+// The vertices of the faces `faces` of F (m×3), grown by `rings` rings of nbr (edge_neighbours of F) and,
+// when mirror is not empty (a vertex mirror map, one entry per vertex), closed under it; in increasing
+// order. Precondition (not checked: the callers validate their inputs once): face and vertex indices in
+// range, rings ≥ 0. Never throws (beyond allocation).
+std::vector<int> defect_region(const Eigen::MatrixXi& F, const std::vector<int>& faces,
+                               const std::vector<std::vector<int>>& nbr, int rings,
+                               const Eigen::VectorXi& mirror);
+
+}  // namespace shape
