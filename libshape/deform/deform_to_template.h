@@ -178,8 +178,9 @@ struct DeformOptions {
   // (flipped, or in a self-intersecting pair) and this many rings around them, in the vertices at
   // thin_polish_lr (deform/local_repair.h; orientation_repair_rounds rounds of orientation_repair_steps
   // steps, the barrier ×10 each round as in the global repair). The global repair moves the whole mesh
-  // and with it the edges of thin parts; this one wins back 0.004–0.010 IoU on the thin aircraft
-  // (docs/conversion.md, "Thin parts", seventh round). −1: the global repair, as without thin parts.
+  // and with it the edges of thin parts; this one gained up to 0.010 IoU on the aircraft measured (none
+  // on the jet) and cost a real motorcycle up to 0.008 (docs/conversion.md, "Thin parts", seventh round).
+  // −1: the global repair, as without thin parts.
   int thin_repair_rings = 4;
   // The thin stages' training views when thin_views > 0: (mirror-paired) sphere cameras as the `views`
   // ones, at this distance and half field of view (normalized units, the CAD's longest extent 1); 0: the
