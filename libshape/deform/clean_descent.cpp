@@ -6,7 +6,7 @@
 
 #include "libshape/core/error.h"
 #include "libshape/deform/adam.h"
-#include "libshape/eval/mesh_quality.h"
+#include "libshape/deform/defect_region.h"
 #include "libshape/template/mirror_map.h"
 
 namespace shape {
@@ -17,11 +17,8 @@ namespace {
 std::vector<int> defective_vertices(const Eigen::MatrixXd& X, const Eigen::MatrixXi& F,
                                     const Eigen::MatrixXd& templV) {
   std::vector<int> out;
-  for (int f : flipped_faces(templV, X, F))
+  for (int f : find_defects(X, F, templV).faces())
     for (int k = 0; k < 3; ++k) out.push_back(F(f, k));
-  for (const auto& pair : self_intersecting_pairs(X, F))
-    for (int f : pair)
-      for (int k = 0; k < 3; ++k) out.push_back(F(f, k));
   return out;
 }
 

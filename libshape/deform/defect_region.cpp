@@ -1,6 +1,19 @@
 #include "libshape/deform/defect_region.h"
 
+#include "libshape/eval/mesh_quality.h"
+
 namespace shape {
+
+std::vector<int> Defects::faces() const {
+  std::vector<int> out;
+  for (const auto& p : pairs) out.push_back(p[0]), out.push_back(p[1]);
+  out.insert(out.end(), flipped.begin(), flipped.end());
+  return out;
+}
+
+Defects find_defects(const Eigen::MatrixXd& X, const Eigen::MatrixXi& F, const Eigen::MatrixXd& templV) {
+  return {self_intersecting_pairs(X, F), flipped_faces(templV, X, F)};
+}
 
 std::vector<std::vector<int>> edge_neighbours(const Eigen::MatrixXi& F, Eigen::Index n) {
   std::vector<std::vector<int>> nbr(n);

@@ -1,12 +1,27 @@
 #pragma once
-// The vertices a local repair moves around a mesh's defects (deform/untangle.h, deform/local_repair.h): the
-// vertices of the offending faces and a few rings of their neighbours, closed under the mirror map so that a
-// symmetric mesh is moved symmetrically.
+// A converted mesh's defects, and the vertices a local repair moves around them (deform/untangle.h,
+// deform/local_repair.h, deform/clean_descent.h): the vertices of the offending faces and a few rings of
+// their neighbours, closed under the mirror map so that a symmetric mesh is moved symmetrically.
+#include <array>
+#include <cstddef>
 #include <vector>
 
 #include <Eigen/Core>
 
 namespace shape {
+
+// What eval/mesh_quality.h counts as not clean.
+struct Defects {
+  std::vector<std::array<int, 2>> pairs;  // self-intersecting face pairs (self_intersecting_pairs)
+  std::vector<int> flipped;               // faces flipped against the template (flipped_faces)
+  std::size_t count() const { return pairs.size() + flipped.size(); }
+  // Every face of a pair, then every flipped face, in that order, repeats kept.
+  std::vector<int> faces() const;
+};
+
+// The defects of (X, F) (n×3, m×3) against the template templV (n×3). Throws as self_intersecting_pairs
+// and flipped_faces do.
+Defects find_defects(const Eigen::MatrixXd& X, const Eigen::MatrixXi& F, const Eigen::MatrixXd& templV);
 
 // Each vertex's neighbours along the edges of F (m×3, a closed oriented manifold over n vertices): a face's
 // edge (a, b) gives b to a, so on such a mesh every neighbour appears once. Precondition (not checked):

@@ -1,7 +1,6 @@
 #include "libshape/deform/local_repair.h"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <cstdio>
 #include <vector>
@@ -9,7 +8,6 @@
 #include "libshape/core/error.h"
 #include "libshape/deform/adam.h"
 #include "libshape/deform/defect_region.h"
-#include "libshape/eval/mesh_quality.h"
 #include "libshape/template/mirror_map.h"
 
 namespace shape {
@@ -31,22 +29,15 @@ LocalRepairResult local_orientation_repair(const Eigen::MatrixXd& V0, const Eige
         "local_orientation_repair: rounds and rings must be ≥ 0, steps ≥ 1, lr positive and finite, β in [0, "
         "1)");
   const std::vector<std::vector<int>> nbr = edge_neighbours(F, n);
-  const auto defective_faces = [&](const Eigen::MatrixXd& X, int& flipped, int& pairs) {
-    std::vector<int> faces = flipped_faces(templV, X, F);
-    flipped = static_cast<int>(faces.size());
-    const std::vector<std::array<int, 2>> crossing = self_intersecting_pairs(X, F);
-    pairs = static_cast<int>(crossing.size());
-    for (const auto& p : crossing) faces.push_back(p[0]), faces.push_back(p[1]);
-    return faces;
-  };
   LocalRepairResult r;
   V = V0;
-  std::vector<int> faces = defective_faces(V, r.flipped_before, r.self_intersections_before);
-  r.flipped = r.flipped_before, r.self_intersections = r.self_intersections_before;
+  Defects d = find_defects(V, F, templV);
+  r.flipped_before = static_cast<int>(d.flipped.size());
+  r.self_intersections_before = static_cast<int>(d.pairs.size());
   Adam adam(o.beta1, o.beta2);
   Eigen::MatrixXd G;
-  for (int round = 0; !faces.empty() && round < o.rounds; ++round) {
-    const std::vector<int> moved = defect_region(F, faces, nbr, o.rings, mirror);
+  for (int round = 0; d.count() > 0 && round < o.rounds; ++round) {
+    const std::vector<int> moved = defect_region(F, d.faces(), nbr, o.rings, mirror);
     for (int it = 0; it < o.steps; ++it) {
       const double loss = objective(V, round, G);
       if (!std::isfinite(loss) || G.rows() != n || G.cols() != 3 || !G.allFinite())
@@ -60,8 +51,10 @@ LocalRepairResult local_orientation_repair(const Eigen::MatrixXd& V0, const Eige
       ++r.steps;
     }
     ++r.rounds;
-    faces = defective_faces(V, r.flipped, r.self_intersections);
+    d = find_defects(V, F, templV);
   }
+  r.flipped = static_cast<int>(d.flipped.size());
+  r.self_intersections = static_cast<int>(d.pairs.size());
   for (Eigen::Index v = 0; v < n; ++v)
     if (V.row(v) != V0.row(v)) {
       ++r.moved_vertices;

@@ -11,22 +11,11 @@
 #include "libshape/deform/adam.h"
 #include "libshape/deform/defect_region.h"
 #include "libshape/deform/orientation_barrier.h"
-#include "libshape/eval/mesh_quality.h"
 #include "libshape/template/mirror_map.h"
 
 namespace shape {
 
 namespace {
-
-struct Defects {
-  std::vector<std::array<int, 2>> pairs;
-  std::vector<int> flipped;
-  size_t count() const { return pairs.size() + flipped.size(); }
-};
-
-Defects find_defects(const Eigen::MatrixXd& X, const Eigen::MatrixXi& F, const Eigen::MatrixXd& templV) {
-  return {self_intersecting_pairs(X, F), flipped_faces(templV, X, F)};
-}
 
 // Area-weighted vertex normals of (X, F), unnormalized.
 Eigen::MatrixXd vertex_normals(const Eigen::MatrixXd& X, const Eigen::MatrixXi& F) {
@@ -120,9 +109,7 @@ UntangleResult untangle(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, cons
   r.flipped_before = static_cast<int>(d.flipped.size());
   std::vector<char> offending(F.rows(), 0);
   for (int round = 0; d.count() > 0 && round < o.rounds; ++round) {
-    std::vector<int> faces;
-    for (const auto& p : d.pairs) faces.push_back(p[0]), faces.push_back(p[1]);
-    faces.insert(faces.end(), d.flipped.begin(), d.flipped.end());
+    const std::vector<int> faces = d.faces();
     for (int f : faces) offending[f] = 1;
     const std::vector<int> moved = defect_region(F, faces, nbr, o.ring + r.stalls, mirror);
     // The smallest move that removes a defect: the barrier before the umbrella, tangential before full,
