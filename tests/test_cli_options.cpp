@@ -44,6 +44,8 @@ TEST(CliOptions, OutOfRangeValuesAreRefusedWithTheRange) {
   expect_refused(e + " --scale 0", "--scale: value 0 not in (0, 1e+06]");
   expect_refused(e + " --res 0", "--res: value 0 not in [1, 8192]");
   expect_refused(e + " --threads -1", "--threads: value -1 not in [0, 256]");
+  expect_refused(e + " --view-pictures p --view-picture-count 0",
+                 "--view-picture-count: value 0 not in [1, 100000]");
 
   const std::string l = "landmarks --meshes m --annotations a --models m.csv --intrinsics k --out o";
   expect_refused(l + " --top 0", "--top: value 0 not in [1, 100000]");
@@ -63,6 +65,10 @@ TEST(CliOptions, UnwritableOutputsFailFirst) {
   const auto r = shape::test::run_cli("eval --cad /nonexistent/a --meshes /nonexistent/b --json /proc/x");
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("'/proc/x': cannot write in '/proc'"), std::string::npos) << r.output;
+  const auto p =
+      shape::test::run_cli("eval --cad /nonexistent/a --meshes /nonexistent/b --view-pictures /proc/x");
+  EXPECT_EQ(p.status, 1);
+  EXPECT_NE(p.output.find("'/proc/x'"), std::string::npos) << p.output;
   shape::test::TempDir dir("cli-options");
   const auto d = shape::test::run_cli("deform --cad '" + dir.path().string() + "' --out /proc/shapekit-out");
   EXPECT_EQ(d.status, 1);

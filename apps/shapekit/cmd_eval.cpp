@@ -1,6 +1,7 @@
 // shapekit eval --cad DIR --meshes DIR [--scale S] [--pattern GLOB] [--models CSV] [--template FILE]
-// [--json FILE] [--per-view]: compares converted meshes with their CAD models (libshape/eval/evaluate_set.h) and prints a
-// per-car table and the set's mean and median.
+// [--json FILE] [--per-view] [--view-pictures DIR [--view-picture-count K]]: compares converted meshes with
+// their CAD models (libshape/eval/evaluate_set.h) and prints a per-car table and the set's mean and median;
+// with --view-pictures, each car's worst views as a PNG (libshape/report/view_pictures.h).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -17,13 +18,14 @@
 #include "libshape/eval/evaluate_set.h"
 #include "libshape/io/atomic_write.h"
 #include "libshape/io/check_writable.h"
+#include "libshape/report/view_pictures.h"
 
 namespace {
 
 struct Options {
-  std::string cad, meshes, pattern = "*.obj", models, template_path, json;
+  std::string cad, meshes, pattern = "*.obj", models, template_path, json, view_pictures;
   double scale = 1.0;
-  int threads = 0;
+  int threads = 0, view_picture_count = 4;
   bool per_view = false;
   shape::EvalOptions eval;
 };
@@ -68,9 +70,10 @@ int run(const Options& o) {
   const auto start = std::chrono::steady_clock::now();
   shape::validate_eval_options(o.eval);
   if (!o.json.empty()) shape::check_writable_file(o.json);
+  if (!o.view_pictures.empty()) shape::check_writable_folder(o.view_pictures);
   const shape::MeshMatch match = shape::match_meshes(o.cad, o.meshes, o.pattern, o.models);
-  const std::vector<shape::CarEvaluation> cars =
-      shape::evaluate_pairs(match.pairs, o.scale, o.eval, o.threads, o.template_path, o.per_view);
+  const std::vector<shape::CarEvaluation> cars = shape::evaluate_pairs(
+      match.pairs, o.scale, o.eval, o.threads, o.template_path, o.per_view || !o.view_pictures.empty());
   shape::EvalSummary summary = shape::summarize(cars);
   summary.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
@@ -93,7 +96,15 @@ int run(const Options& o) {
       "%d evaluated, %d failed, %zu CAD models without a mesh, %zu meshes without a CAD model; %.1f s wall\n",
       summary.evaluated, summary.failed, match.missing_meshes.size(), match.missing_cad.size(),
       summary.wall_seconds);
-  for (const auto& c : cars) print_views(c.pair.name, c.views);
+  if (o.per_view)
+    for (const auto& c : cars) print_views(c.pair.name, c.views);
+  if (!o.view_pictures.empty()) {
+    const auto written =
+        shape::write_worst_view_pictures(cars, o.scale, o.eval, o.view_pictures, o.view_picture_count);
+    std::printf(
+        "%zu view pictures (the %d worst views of each car; grey both, red mesh only, blue CAD only) in %s\n",
+        written.size(), o.view_picture_count, o.view_pictures.c_str());
+  }
   print_list("CAD models without a mesh", match.missing_meshes);
   print_list("meshes without a CAD model", match.missing_cad);
 
@@ -154,6 +165,14 @@ shapekit::Command cmd(
       app.add_flag("--per-view", o->per_view,
                    "also give each view's IoU, direction and false-positive / false-negative pixel shares "
                    "(the 5 worst views per car printed, all of them under each car's \"views\" in --json)");
+      CLI::Option* pictures =
+          app.add_option("--view-pictures", o->view_pictures,
+                         "write each evaluated car's worst views to this folder as <car>.png: pixels of both "
+                         "meshes grey, of the converted mesh only red, of the CAD only blue");
+      app.add_option("--view-picture-count", o->view_picture_count,
+                     "views per picture, worst first (default 4)")
+          ->check(shapekit::int_range(1, 100000))
+          ->needs(pictures);
       app.add_option("--threads", o->threads, "OpenMP threads over cars (0: all cores)")
           ->check(shapekit::int_range(0, 256));
       app.add_option("--views", o->eval.views, "IoU viewpoints (default 100)")

@@ -41,6 +41,14 @@ nlohmann::json figures_json(const ShapeEval& e) {
 
 }  // namespace
 
+void read_evaluated_pair(const MeshPair& pair, double scale, Eigen::MatrixXd& cadV, Eigen::MatrixXi& cadF,
+                         Eigen::MatrixXd& V, Eigen::MatrixXi& F) {
+  read_mesh(pair.cad, cadV, cadF);
+  if (const auto frame = sidecar_frame(pair.mesh)) apply_frame(*frame, cadV, cadV);
+  read_mesh(pair.mesh, V, F);
+  V *= scale;
+}
+
 std::vector<CarEvaluation> evaluate_pairs(const std::vector<MeshPair>& pairs, double scale,
                                           const EvalOptions& options, int threads,
                                           const std::filesystem::path& template_path, bool per_view) {
@@ -62,10 +70,7 @@ std::vector<CarEvaluation> evaluate_pairs(const std::vector<MeshPair>& pairs, do
     try {
       Eigen::MatrixXd cadV, V;
       Eigen::MatrixXi cadF, F;
-      read_mesh(pairs[i].cad, cadV, cadF);
-      if (const auto frame = sidecar_frame(pairs[i].mesh)) apply_frame(*frame, cadV, cadV);
-      read_mesh(pairs[i].mesh, V, F);
-      V *= scale;
+      read_evaluated_pair(pairs[i], scale, cadV, cadF, V, F);
       const bool check_flips = !template_path.empty();
       if (check_flips && (V.rows() != templateV.rows() || F.rows() != templateF.rows() || F != templateF))
         throw Error("'" + pairs[i].mesh.string() + "': its faces are not the template's (" +

@@ -31,9 +31,14 @@ struct EvalSummary {
   double wall_seconds = 0;
 };
 
-// Reads each pair's CAD and mesh — the CAD mapped to the canonical frame when a `shapekit deform` sidecar
-// beside the mesh records one (mesh/prepare_cad.h, sidecar_frame) — multiplies the mesh's coordinates by `scale` (GSNet's release: 1/0.35)
-// and evaluates it (evaluate_conversion), cars spread over `threads` OpenMP threads (0: OpenMP's default).
+// Reads a pair's CAD and mesh as the evaluation sees them: the CAD mapped to the canonical frame when a
+// `shapekit deform` sidecar beside the mesh records one (mesh/prepare_cad.h, sidecar_frame), the mesh's
+// coordinates multiplied by `scale` (GSNet's release: 1/0.35). cadV, cadF, V, F are overwritten.
+// Throws shape::Error as read_mesh and sidecar_frame do.
+void read_evaluated_pair(const MeshPair& pair, double scale, Eigen::MatrixXd& cadV, Eigen::MatrixXi& cadF,
+                         Eigen::MatrixXd& V, Eigen::MatrixXi& F);
+
+// Reads each pair (read_evaluated_pair) and evaluates it (evaluate_conversion), cars spread over `threads` OpenMP threads (0: OpenMP's default).
 // With a template file (load_template), also counts each mesh's faces flipped against it; a mesh whose
 // faces differ from the template's then fails. A car whose files cannot be read or evaluated is reported in
 // its entry, the others go on. With per_view, each evaluated car's `views` holds its per-view records.

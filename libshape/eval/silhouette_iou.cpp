@@ -7,6 +7,22 @@
 
 namespace shape {
 
+std::vector<SilhouettePixel> silhouette_pixels(const Eigen::MatrixXd& Va, const Eigen::MatrixXi& Fa,
+                                               const Eigen::MatrixXd& Vb, const Eigen::MatrixXi& Fb,
+                                               const Camera& camera, int resolution) {
+  if (resolution < 1)
+    throw Error("silhouette_ious: resolution must be positive, got " + std::to_string(resolution));
+  if (Va.cols() != 3 || Vb.cols() != 3) throw Error("silhouette_ious: vertices must be n×3");
+  const FaceBuffer a =
+      rasterize_faces(project_to_pixels(Va, camera, resolution, resolution), Fa, resolution, resolution);
+  const FaceBuffer b =
+      rasterize_faces(project_to_pixels(Vb, camera, resolution, resolution), Fb, resolution, resolution);
+  std::vector<SilhouettePixel> pixels(a.face.size());
+  for (size_t i = 0; i < pixels.size(); ++i)
+    pixels[i] = static_cast<SilhouettePixel>((a.face[i] >= 0 ? 1 : 0) | (b.face[i] >= 0 ? 2 : 0));
+  return pixels;
+}
+
 std::vector<SilhouetteOverlap> silhouette_overlaps(const Eigen::MatrixXd& Va, const Eigen::MatrixXi& Fa,
                                                    const Eigen::MatrixXd& Vb, const Eigen::MatrixXi& Fb,
                                                    const std::vector<Camera>& cameras, int resolution) {
@@ -20,16 +36,11 @@ std::vector<SilhouetteOverlap> silhouette_overlaps(const Eigen::MatrixXd& Va, co
 #pragma omp parallel for schedule(dynamic)
   for (int v = 0; v < n; ++v) {
     try {
-      const FaceBuffer a = rasterize_faces(project_to_pixels(Va, cameras[v], resolution, resolution), Fa,
-                                           resolution, resolution);
-      const FaceBuffer b = rasterize_faces(project_to_pixels(Vb, cameras[v], resolution, resolution), Fb,
-                                           resolution, resolution);
       SilhouetteOverlap& o = overlap[v];
-      for (size_t i = 0; i < a.face.size(); ++i) {
-        const bool in_a = a.face[i] >= 0, in_b = b.face[i] >= 0;
-        o.both += in_a && in_b;
-        o.only_a += in_a && !in_b;
-        o.only_b += in_b && !in_a;
+      for (const SilhouettePixel p : silhouette_pixels(Va, Fa, Vb, Fb, cameras[v], resolution)) {
+        o.both += p == SilhouettePixel::Both;
+        o.only_a += p == SilhouettePixel::OnlyA;
+        o.only_b += p == SilhouettePixel::OnlyB;
       }
     } catch (const Error& e) {
 #pragma omp critical(silhouette_ious_error)

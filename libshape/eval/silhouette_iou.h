@@ -1,6 +1,7 @@
 #pragma once
 // Silhouette agreement of two meshes seen by the same cameras, ApolloCar3D's shape measure: the evaluation
 // renders a converted mesh and its CAD model from fixed viewpoints and averages the per-view IoU.
+#include <cstdint>
 #include <vector>
 
 #include <Eigen/Core>
@@ -13,6 +14,15 @@ namespace shape {
 struct SilhouetteOverlap {
   long both = 0, only_a = 0, only_b = 0;
 };
+
+// What covers each pixel of one view (the pixels silhouette_overlaps counts).
+enum class SilhouettePixel : std::uint8_t { Neither = 0, OnlyA = 1, OnlyB = 2, Both = 3 };
+
+// One camera's pixel labels, row-major resolution×resolution (row 0 at the top, as render/camera.h's
+// pixels). Throws shape::Error when resolution < 1 or a mesh is malformed (as rasterize_faces).
+std::vector<SilhouettePixel> silhouette_pixels(const Eigen::MatrixXd& Va, const Eigen::MatrixXi& Fa,
+                                               const Eigen::MatrixXd& Vb, const Eigen::MatrixXi& Fb,
+                                               const Camera& camera, int resolution);
 
 // For each camera, the pixel counts of silhouette_ious below (its preconditions and throws).
 std::vector<SilhouetteOverlap> silhouette_overlaps(const Eigen::MatrixXd& Va, const Eigen::MatrixXi& Fa,

@@ -14,9 +14,10 @@ namespace shape {
 struct ViewIoU {
   int view = 0;  // index in the evaluation's camera list (cameras_around)
   // The eye's direction from the framing centre in SoftRas's angles (render/camera.h, look_at_camera:
-  // eye − c = d·(cos e·sin a, sin e, −cos e·cos a)), degrees. In the canonical frame (x width, y up,
-  // z length, front +z): elevation 90 looks from the top, −90 from below (azimuth 0 there); azimuth 0 from behind (−z),
-  // 180 from the front, ±90 from the sides (±x). Azimuth in (−180, 180].
+  // eye − c = d·(cos e·sin a, sin e, −cos e·cos a)), degrees. In the canonical frame (mesh/canonical_frame.h:
+  // x width, y height with the ground at +y, z length, front +z): elevation 90 looks from below (the
+  // ground side), −90 from the top (azimuth 0 there); azimuth 0 from behind (−z), 180 from the front, ±90
+  // from the sides (±x). Azimuth in (−180, 180].
   double azimuth_deg = 0;
   double elevation_deg = 0;
   double iou = 0;                   // both / union
