@@ -10,7 +10,8 @@
 # through assimp, with every node transform applied). Each is converted with the frame options of its row
 # (`shapekit deform --threads 1`, default schedule, one at a time) and timed with /usr/bin/time, then all are
 # evaluated (`shapekit eval`, 100 views, flipped faces against the default template). OUT_DIR/table.md is
-# the per-object table; OUT_DIR/eval.json and OUT_DIR/meshes/<name>.json hold the full records.
+# the per-object table; OUT_DIR/eval.json and OUT_DIR/meshes/<name>.json hold the full records;
+# OUT_DIR/pictures/<name>.png each object's 4 worst views (`eval --view-pictures`).
 set -euo pipefail
 MESHES=${1:-/work/testmeshes}
 OUT=${2:-/tmp/public_meshes}
@@ -86,7 +87,7 @@ for row in "${ROWS[@]}"; do
 done
 "$CLI" template --out "$OUT/template.obj"
 "$CLI" eval --cad "$OUT/cad" --meshes "$OUT/meshes" --template "$OUT/template.obj" --threads 1 \
-  --json "$OUT/eval.json" | tee "$OUT/eval.txt"
+  --json "$OUT/eval.json" --view-pictures "$OUT/pictures" | tee "$OUT/eval.txt"
 
 # The table: Chamfer relative to the model's length (the longest side of its bounding box, times the frame's
 # scale: metres), CPU = user + system seconds of the whole `shapekit deform` process.

@@ -1,5 +1,7 @@
 #include "libshape/deform/defect_region.h"
 
+#include <algorithm>
+
 #include "libshape/eval/mesh_quality.h"
 
 namespace shape {
@@ -42,6 +44,16 @@ std::vector<int> defect_region(const Eigen::MatrixXi& F, const std::vector<int>&
   for (Eigen::Index v = 0; v < n; ++v)
     if (in[v]) region.push_back(static_cast<int>(v));
   return region;
+}
+
+VertexMoves vertex_moves(const Eigen::MatrixXd& before, const Eigen::MatrixXd& after) {
+  VertexMoves m;
+  for (Eigen::Index v = 0; v < before.rows(); ++v)
+    if (after.row(v) != before.row(v)) {
+      ++m.moved;
+      m.max_distance = std::max(m.max_distance, (after.row(v) - before.row(v)).norm());
+    }
+  return m;
 }
 
 }  // namespace shape

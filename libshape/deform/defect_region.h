@@ -36,4 +36,12 @@ std::vector<int> defect_region(const Eigen::MatrixXi& F, const std::vector<int>&
                                const std::vector<std::vector<int>>& nbr, int rings,
                                const Eigen::VectorXi& mirror);
 
+// How many rows of `after` differ from those of `before` (both n×3) and the largest distance between a
+// row and its former self: what a repair moved. Precondition (not checked): the same shape. Never throws.
+struct VertexMoves {
+  int moved = 0;
+  double max_distance = 0;
+};
+VertexMoves vertex_moves(const Eigen::MatrixXd& before, const Eigen::MatrixXd& after);
+
 }  // namespace shape

@@ -55,11 +55,9 @@ LocalRepairResult local_orientation_repair(const Eigen::MatrixXd& V0, const Eige
   }
   r.flipped = static_cast<int>(d.flipped.size());
   r.self_intersections = static_cast<int>(d.pairs.size());
-  for (Eigen::Index v = 0; v < n; ++v)
-    if (V.row(v) != V0.row(v)) {
-      ++r.moved_vertices;
-      r.max_displacement = std::max(r.max_displacement, (V.row(v) - V0.row(v)).norm());
-    }
+  const VertexMoves moves = vertex_moves(V0, V);
+  r.moved_vertices = moves.moved;
+  r.max_displacement = moves.max_distance;
   return r;
 }
 

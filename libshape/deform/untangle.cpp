@@ -150,11 +150,9 @@ UntangleResult untangle(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, cons
   r.self_intersections = static_cast<int>(d.pairs.size());
   r.flipped = static_cast<int>(d.flipped.size());
   r.faces = static_cast<int>(std::count(offending.begin(), offending.end(), 1));
-  for (Eigen::Index v = 0; v < n; ++v)
-    if (out.row(v) != V.row(v)) {
-      ++r.moved_vertices;
-      r.max_displacement = std::max(r.max_displacement, (out.row(v) - V.row(v)).norm());
-    }
+  const VertexMoves moves = vertex_moves(V, out);
+  r.moved_vertices = moves.moved;
+  r.max_displacement = moves.max_distance;
   return r;
 }
 
