@@ -11,6 +11,7 @@
 #include "libshape/core/error.h"
 #include "libshape/eval/evaluate_conversion.h"
 #include "libshape/eval/evaluate_set.h"
+#include "libshape/eval/silhouette_iou.h"
 #include "libshape/io/write_mesh.h"
 #include "libshape/report/view_pictures.h"
 #include "libshape/template/spherified_cube.h"
@@ -55,6 +56,33 @@ std::vector<shape::ViewIoU> views_of(const MatrixXd& V, const MatrixXi& F, const
   std::vector<shape::ViewIoU> views;
   shape::evaluate_conversion(cadV, cadF, V, F, options(), &views);
   return views;
+}
+
+TEST(SilhouettePixels, AreWhatTheOverlapsCount) {
+  MatrixXd V;
+  MatrixXi F;
+  ellipsoid(V, F);
+  const MatrixXd shifted = V.rowwise() + Eigen::RowVector3d(0.3, 0.1, 0.4);
+  const shape::EvalOptions o = options();
+  const auto cameras = shape::cameras_around(shape::cad_framing(V, F), o.views, o);
+  const auto overlaps = shape::silhouette_overlaps(shifted, F, V, F, cameras, o.resolution);
+  for (size_t v = 0; v < cameras.size(); ++v) {
+    shape::SilhouetteOverlap counted;
+    for (const auto p : shape::silhouette_pixels(shifted, F, V, F, cameras[v], o.resolution)) {
+      counted.both += p == shape::SilhouettePixel::Both;
+      counted.only_a += p == shape::SilhouettePixel::OnlyA;
+      counted.only_b += p == shape::SilhouettePixel::OnlyB;
+    }
+    EXPECT_EQ(counted.both, overlaps[v].both) << v;
+    EXPECT_EQ(counted.only_a, overlaps[v].only_a) << v;
+    EXPECT_EQ(counted.only_b, overlaps[v].only_b) << v;
+    EXPECT_GT(overlaps[v].only_a, 0) << v;
+    EXPECT_GT(overlaps[v].only_b, 0) << v;
+  }
+  EXPECT_THROW(shape::silhouette_pixels(V, F, V, F, cameras[0], 0), shape::Error);
+  EXPECT_THROW(shape::silhouette_pixels(V.leftCols(2), F, V, F, cameras[0], 8), shape::Error);
+  EXPECT_THROW(shape::silhouette_overlaps(V, F, V, F, cameras, 0), shape::Error);
+  EXPECT_THROW(shape::silhouette_overlaps(V, F, V, F, {}, 8), shape::Error);
 }
 
 TEST(ViewPictures, ColoursSayWhichMeshCoversEachPixel) {

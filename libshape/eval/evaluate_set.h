@@ -38,7 +38,8 @@ struct EvalSummary {
 void read_evaluated_pair(const MeshPair& pair, double scale, Eigen::MatrixXd& cadV, Eigen::MatrixXi& cadF,
                          Eigen::MatrixXd& V, Eigen::MatrixXi& F);
 
-// Reads each pair (read_evaluated_pair) and evaluates it (evaluate_conversion), cars spread over `threads` OpenMP threads (0: OpenMP's default).
+// Reads each pair (read_evaluated_pair) and evaluates it (evaluate_conversion), cars spread over `threads`
+// OpenMP threads (0: OpenMP's default).
 // With a template file (load_template), also counts each mesh's faces flipped against it; a mesh whose
 // faces differ from the template's then fails. A car whose files cannot be read or evaluated is reported in
 // its entry, the others go on. With per_view, each evaluated car's `views` holds its per-view records.

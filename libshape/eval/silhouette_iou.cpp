@@ -26,10 +26,7 @@ std::vector<SilhouettePixel> silhouette_pixels(const Eigen::MatrixXd& Va, const 
 std::vector<SilhouetteOverlap> silhouette_overlaps(const Eigen::MatrixXd& Va, const Eigen::MatrixXi& Fa,
                                                    const Eigen::MatrixXd& Vb, const Eigen::MatrixXi& Fb,
                                                    const std::vector<Camera>& cameras, int resolution) {
-  if (resolution < 1)
-    throw Error("silhouette_ious: resolution must be positive, got " + std::to_string(resolution));
   if (cameras.empty()) throw Error("silhouette_ious: no cameras");
-  if (Va.cols() != 3 || Vb.cols() != 3) throw Error("silhouette_ious: vertices must be n×3");
   const int n = static_cast<int>(cameras.size());
   std::vector<SilhouetteOverlap> overlap(cameras.size());
   std::string error;
