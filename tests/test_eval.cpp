@@ -54,12 +54,6 @@ void append(MatrixXd& V, MatrixXi& F, const MatrixXd& V2, const MatrixXi& F2) {
   F.bottomRows(F2.rows()) = F2.array() + static_cast<int>(n);
 }
 
-// A car-sized closed ellipsoid (half-extents 0.9 × 0.7 × 2.3 m).
-void ellipsoid(MatrixXd& V, MatrixXi& F, int n = 10) {
-  shape::make_spherified_cube(n, V, F);
-  V = V * Eigen::Vector3d(0.9, 0.7, 2.3).asDiagonal();
-}
-
 shape::EvalOptions quick_options() {
   shape::EvalOptions o;
   o.views = 20;
@@ -282,7 +276,7 @@ TEST(ClosestPointTree, MatchesABruteForceSearch) {
 TEST(EvaluateConversion, MeshAgainstItselfIsPerfect) {
   MatrixXd V;
   MatrixXi F;
-  ellipsoid(V, F);
+  shape::test::car_ellipsoid(V, F);
   const shape::ShapeEval e = shape::evaluate_conversion(V, F, V, F, quick_options());
   EXPECT_EQ(e.iou, 1.0);
   EXPECT_EQ(e.iou_min, 1.0);
@@ -297,7 +291,7 @@ TEST(EvaluateConversion, MeshAgainstItselfIsPerfect) {
 TEST(EvaluateConversion, SelfIntersectionsOnlyForManifoldMeshes) {
   MatrixXd V;
   MatrixXi F;
-  ellipsoid(V, F, 6);
+  shape::test::car_ellipsoid(V, F, 6);
   MatrixXi doubled(F.rows() + 1, 3);
   doubled << F, F.row(0);  // a face repeated with the same winding: not a manifold surface mesh
   EXPECT_FALSE(shape::evaluate_conversion(V, F, V, doubled, quick_options()).self_intersections);
@@ -311,7 +305,7 @@ TEST(EvaluateConversion, SelfIntersectionsOnlyForManifoldMeshes) {
 TEST(EvaluateConversion, ShiftedCopyLosesIoU) {
   MatrixXd V;
   MatrixXi F;
-  ellipsoid(V, F);
+  shape::test::car_ellipsoid(V, F);
   MatrixXd shifted = V;
   shifted.col(2).array() += 0.3;  // 30 cm along the car
   const shape::ShapeEval e = shape::evaluate_conversion(V, F, shifted, F, quick_options());
@@ -367,7 +361,7 @@ TEST(ViewIoU, AnglesSharesAndRecord) {
 TEST(EvaluateConversion, PerViewRecordsSayTooFatOrMissing) {
   MatrixXd V;
   MatrixXi F;
-  ellipsoid(V, F);
+  shape::test::car_ellipsoid(V, F);
   const shape::EvalOptions o = quick_options();
   std::vector<shape::ViewIoU> views = {shape::ViewIoU{}};  // overwritten
   // A mesh inside the CAD misses pixels only (false negatives), one around it only adds them.
@@ -412,8 +406,8 @@ TEST(EvaluateConversion, OffsetSphereGivesTheOffset) {
 TEST(EvaluateConversion, InteriorPartsAreNotOuterSurface) {
   MatrixXd V, inner;
   MatrixXi F, innerF;
-  ellipsoid(V, F);
-  ellipsoid(inner, innerF, 4);
+  shape::test::car_ellipsoid(V, F);
+  shape::test::car_ellipsoid(inner, innerF, 4);
   inner *= 0.4;  // a part no camera sees, like a seat inside a closed body
   MatrixXd cadV = V;
   MatrixXi cadF = F;
@@ -428,7 +422,7 @@ TEST(EvaluateConversion, InteriorPartsAreNotOuterSurface) {
 TEST(EvaluateConversion, BadInputThrows) {
   MatrixXd V;
   MatrixXi F;
-  ellipsoid(V, F, 4);
+  shape::test::car_ellipsoid(V, F, 4);
   MatrixXd nan = V;
   nan(3, 1) = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(shape::evaluate_conversion(V, F, nan, F), shape::Error);
@@ -511,7 +505,7 @@ TEST(EvaluatePairs, FailuresStayPerCarAndSummaryUsesTheRest) {
   shape::test::TempDir dir("eval-pairs");
   MatrixXd V;
   MatrixXi F;
-  ellipsoid(V, F, 6);
+  shape::test::car_ellipsoid(V, F, 6);
   shape::write_obj(dir / "cad.obj", V, F);
   shape::write_obj(dir / "half.obj", V * 0.5, F);
   std::ofstream(dir / "broken.obj") << "v 0 0 0\nf 1 2 3\n";
@@ -542,7 +536,7 @@ TEST(EvalCli, PerViewRecordsInTheJson) {
   shape::test::TempDir dir("eval-per-view");
   MatrixXd V;
   MatrixXi F;
-  ellipsoid(V, F, 6);
+  shape::test::car_ellipsoid(V, F, 6);
   fs::create_directory(dir / "cad");
   fs::create_directory(dir / "meshes");
   shape::write_obj(dir / "cad" / "alpha.obj", V, F);
@@ -578,7 +572,7 @@ TEST(EvaluatePairs, FlippedFacesAgainstATemplate) {
   shape::write_obj(dir / "mirrored.obj", mirrored, F);
   MatrixXd other;
   MatrixXi otherF;
-  ellipsoid(other, otherF, 5);
+  shape::test::car_ellipsoid(other, otherF, 5);
   shape::write_obj(dir / "other.obj", other, otherF);
   const std::vector<shape::MeshPair> pairs = {{"a", dir / "template.obj", dir / "mirrored.obj"},
                                               {"b", dir / "template.obj", dir / "other.obj"}};

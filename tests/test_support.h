@@ -9,6 +9,8 @@
 #include <gtest/gtest.h>
 #include <Eigen/Core>
 
+#include "libshape/template/spherified_cube.h"
+
 namespace shape::test {
 
 // An axis-aligned box as a 12-triangle soup (8 shared corners), half extents h.
@@ -19,6 +21,12 @@ inline void box(const Eigen::Vector3d& h, Eigen::MatrixXd& V, Eigen::MatrixXi& F
   F.resize(12, 3);
   F << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3,
       7, 5;
+}
+
+// A car-sized closed ellipsoid (half-extents 0.9 × 0.7 × 2.3 m): the spherified cube of resolution n.
+inline void car_ellipsoid(Eigen::MatrixXd& V, Eigen::MatrixXi& F, int n = 10) {
+  make_spherified_cube(n, V, F);
+  V = V * Eigen::Vector3d(0.9, 0.7, 2.3).asDiagonal();
 }
 
 inline std::filesystem::path shared_dir() {

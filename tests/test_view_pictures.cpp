@@ -14,7 +14,6 @@
 #include "libshape/eval/silhouette_iou.h"
 #include "libshape/io/write_mesh.h"
 #include "libshape/report/view_pictures.h"
-#include "libshape/template/spherified_cube.h"
 #include "test_support.h"
 
 namespace {
@@ -22,12 +21,6 @@ namespace {
 using Eigen::MatrixXd;
 using Eigen::MatrixXi;
 namespace fs = std::filesystem;
-
-// A car-sized closed ellipsoid (half-extents 0.9 × 0.7 × 2.3 m).
-void ellipsoid(MatrixXd& V, MatrixXi& F) {
-  shape::make_spherified_cube(8, V, F);
-  V = V * Eigen::Vector3d(0.9, 0.7, 2.3).asDiagonal();
-}
 
 shape::EvalOptions options() {
   shape::EvalOptions o;
@@ -61,7 +54,7 @@ std::vector<shape::ViewIoU> views_of(const MatrixXd& V, const MatrixXi& F, const
 TEST(SilhouettePixels, AreWhatTheOverlapsCount) {
   MatrixXd V;
   MatrixXi F;
-  ellipsoid(V, F);
+  shape::test::car_ellipsoid(V, F);
   const MatrixXd shifted = V.rowwise() + Eigen::RowVector3d(0.3, 0.1, 0.4);
   const shape::EvalOptions o = options();
   const auto cameras = shape::cameras_around(shape::cad_framing(V, F), o.views, o);
@@ -88,7 +81,7 @@ TEST(SilhouettePixels, AreWhatTheOverlapsCount) {
 TEST(ViewPictures, ColoursSayWhichMeshCoversEachPixel) {
   MatrixXd V;
   MatrixXi F;
-  ellipsoid(V, F);
+  shape::test::car_ellipsoid(V, F);
   const shape::EvalOptions o = options();
   const auto same = shape::worst_views_picture(V, F, V, F, o, views_of(V, F, V, F), 3);
   EXPECT_EQ(same.width, 3 * o.resolution + 2 * 4);
@@ -112,7 +105,7 @@ TEST(ViewPictures, ColoursSayWhichMeshCoversEachPixel) {
 TEST(ViewPictures, WorstViewsFirstEachAsItsOwnPicture) {
   MatrixXd V;
   MatrixXi F;
-  ellipsoid(V, F);
+  shape::test::car_ellipsoid(V, F);
   const shape::EvalOptions o = options();
   std::vector<shape::ViewIoU> views(3);
   for (int k = 0; k < 3; ++k) views[k].view = k;
@@ -142,7 +135,7 @@ TEST(ViewPictures, ModelsStandOnTheirWheels) {
   // from the sides, the missing box is drawn above the body, in the top half of each picture.
   MatrixXd V, cadV, boxV;
   MatrixXi F, cadF, boxF;
-  ellipsoid(V, F);
+  shape::test::car_ellipsoid(V, F);
   shape::test::box({0.3, 0.3, 0.5}, boxV, boxF);
   boxV.col(1).array() -= 0.9;
   cadV.resize(V.rows() + boxV.rows(), 3);
@@ -169,7 +162,7 @@ TEST(ViewPictures, ModelsStandOnTheirWheels) {
 TEST(ViewPictures, RefusesWhatCannotBePictured) {
   MatrixXd V;
   MatrixXi F;
-  ellipsoid(V, F);
+  shape::test::car_ellipsoid(V, F);
   const shape::EvalOptions o = options();
   const auto views = views_of(V, F, V, F);
   EXPECT_THROW(shape::worst_views_picture(V, F, V, F, o, views, 0), shape::Error);
@@ -186,7 +179,7 @@ TEST(ViewPictures, OnePicturePerEvaluatedCar) {
   shape::test::TempDir dir("view-pictures");
   MatrixXd V;
   MatrixXi F;
-  ellipsoid(V, F);
+  shape::test::car_ellipsoid(V, F);
   shape::write_obj(dir / "cad.obj", V, F);
   shape::write_obj(dir / "half.obj", 0.5 * V, F);
   std::ofstream(dir / "broken.obj") << "v 0 0 0\nf 1 2 3\n";
@@ -215,7 +208,7 @@ TEST(EvalCli, ViewPictures) {
   shape::test::TempDir dir("eval-view-pictures");
   MatrixXd V;
   MatrixXi F;
-  ellipsoid(V, F);
+  shape::test::car_ellipsoid(V, F);
   fs::create_directory(dir / "cad");
   fs::create_directory(dir / "meshes");
   shape::write_obj(dir / "cad" / "alpha.obj", V, F);
