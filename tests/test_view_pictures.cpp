@@ -173,6 +173,15 @@ TEST(ViewPictures, RefusesWhatCannotBePictured) {
   shape::EvalOptions bad = o;
   bad.resolution = 0;
   EXPECT_THROW(shape::worst_views_picture(V, F, V, F, bad, views, 1), shape::Error);
+  // Too large a picture is refused before anything is allocated or rendered.
+  shape::EvalOptions huge = o;
+  huge.resolution = 8192;
+  try {
+    shape::worst_views_picture(V, F, V, F, huge, views, 2);
+    FAIL() << "no throw";
+  } catch (const shape::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("fewer views"), std::string::npos) << e.what();
+  }
 }
 
 TEST(ViewPictures, OnePicturePerEvaluatedCar) {

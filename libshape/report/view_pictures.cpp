@@ -28,6 +28,11 @@ Image worst_views_picture(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, co
   const std::vector<Camera> cameras = cameras_around(cad_framing(cadV, cadF), options.views, options);
   const int res = options.resolution, gap = 4;
   const int n = static_cast<int>(worst.size());
+  const double pixels_wide = static_cast<double>(n) * res + static_cast<double>(n - 1) * gap;
+  if (pixels_wide * res > kMaxViewPicturePixels)
+    throw Error("view pictures: " + std::to_string(n) + " views of " + std::to_string(res) +
+                "² pixels exceed " + std::to_string(static_cast<long>(kMaxViewPicturePixels)) +
+                " pixels; ask for fewer views or a lower resolution");
   Image img(n * res + (n - 1) * gap, res, kViewGap);
   for (int k = 0; k < n; ++k) {
     const std::vector<SilhouettePixel> pixels =

@@ -21,6 +21,10 @@ namespace shape {
 constexpr Rgb kViewBoth{170, 170, 170}, kViewMeshOnly{220, 40, 40}, kViewCadOnly{40, 90, 230},
     kViewNeither{255, 255, 255}, kViewCaption{0, 0, 0}, kViewGap{90, 90, 90};
 
+// The largest picture drawn, in pixels (about 200 MB of RGB): more views or a higher resolution is refused
+// rather than allocated.
+constexpr double kMaxViewPicturePixels = 64.0 * 1024 * 1024;
+
 // V (n×3), F (m×3): the converted mesh; cadV, cadF: its CAD model, in the same frame (as evaluate_pairs
 // reads them: eval/evaluate_set.h, read_evaluated_pair); views: the per-view records evaluate_conversion
 // gave for these meshes with `options`. Returns one row of the `count` views of lowest IoU (ties: the
@@ -29,8 +33,9 @@ constexpr Rgb kViewBoth{170, 170, 170}, kViewMeshOnly{220, 40, 40}, kViewCadOnly
 // so that a model in the canonical frame (mesh/canonical_frame.h: the ground at +y, which is the cameras'
 // up) stands on its wheels, captioned with the view's index, azimuth, elevation and IoU, 4 dark grey
 // pixels between views.
-// Throws shape::Error when count < 1, views is empty, a view's index is outside [0, options.views), or as
-// validate_eval_options, cad_framing and silhouette_pixels do.
+// Throws shape::Error when count < 1, views is empty, a view's index is outside [0, options.views), the
+// picture would exceed kMaxViewPicturePixels, or as validate_eval_options, cad_framing and
+// silhouette_pixels do.
 Image worst_views_picture(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Eigen::MatrixXd& cadV,
                           const Eigen::MatrixXi& cadF, const EvalOptions& options,
                           const std::vector<ViewIoU>& views, int count);
