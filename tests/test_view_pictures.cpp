@@ -229,6 +229,13 @@ TEST(EvalCli, ViewPictures) {
   EXPECT_TRUE(fs::exists(dir / "pictures" / "alpha.png"));
   EXPECT_NE(r.output.find("1 view pictures"), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find("false-negative share"), std::string::npos) << r.output;  // not --per-view
+  // Too large a picture is refused before the evaluation (nothing written).
+  r = shape::test::run_cli(base + " --res 8192 --view-picture-count 2 --view-pictures '" +
+                           (dir / "big").string() + "' --json '" + (dir / "big.json").string() + "'");
+  EXPECT_NE(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("fewer views"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "big.json"));
+  EXPECT_FALSE(fs::exists(dir / "big"));
   r = shape::test::run_cli(base + " --view-picture-count 2");
   EXPECT_NE(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("--view-pictures"), std::string::npos) << r.output;

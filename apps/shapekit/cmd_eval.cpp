@@ -70,7 +70,10 @@ int run(const Options& o) {
   const auto start = std::chrono::steady_clock::now();
   shape::validate_eval_options(o.eval);
   if (!o.json.empty()) shape::check_writable_file(o.json);
-  if (!o.view_pictures.empty()) shape::check_writable_folder(o.view_pictures);
+  if (!o.view_pictures.empty()) {
+    shape::check_view_picture_size(std::min(o.view_picture_count, o.eval.views), o.eval.resolution);
+    shape::check_writable_folder(o.view_pictures);
+  }
   const shape::MeshMatch match = shape::match_meshes(o.cad, o.meshes, o.pattern, o.models);
   const std::vector<shape::CarEvaluation> cars = shape::evaluate_pairs(
       match.pairs, o.scale, o.eval, o.threads, o.template_path, o.per_view || !o.view_pictures.empty());
@@ -98,13 +101,6 @@ int run(const Options& o) {
       summary.wall_seconds);
   if (o.per_view)
     for (const auto& c : cars) print_views(c.pair.name, c.views);
-  if (!o.view_pictures.empty()) {
-    const auto written =
-        shape::write_worst_view_pictures(cars, o.scale, o.eval, o.view_pictures, o.view_picture_count);
-    std::printf(
-        "%zu view pictures (the %d worst views of each car; grey both, red mesh only, blue CAD only) in %s\n",
-        written.size(), o.view_picture_count, o.view_pictures.c_str());
-  }
   print_list("CAD models without a mesh", match.missing_meshes);
   print_list("meshes without a CAD model", match.missing_cad);
 
@@ -132,6 +128,13 @@ int run(const Options& o) {
     j["missing_meshes"] = match.missing_meshes;
     j["missing_cad"] = match.missing_cad;
     shape::write_text_atomically(o.json, j.dump(2) + "\n");
+  }
+  if (!o.view_pictures.empty()) {
+    const auto written =
+        shape::write_worst_view_pictures(cars, o.scale, o.eval, o.view_pictures, o.view_picture_count);
+    std::printf(
+        "%zu view pictures (the %d worst views of each car; grey both, red mesh only, blue CAD only) in %s\n",
+        written.size(), o.view_picture_count, o.view_pictures.c_str());
   }
   if (summary.failed > 0) {
     std::cerr << "shapekit eval: " << summary.failed << " car(s) failed:";

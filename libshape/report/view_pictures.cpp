@@ -9,6 +9,19 @@
 #include "libshape/eval/silhouette_iou.h"
 
 namespace shape {
+namespace {
+
+constexpr int kGap = 4;  // pixels between views
+
+}  // namespace
+
+void check_view_picture_size(int views, int resolution) {
+  const double wide = static_cast<double>(views) * resolution + static_cast<double>(views - 1) * kGap;
+  if (wide * resolution > kMaxViewPicturePixels)
+    throw Error("view pictures: " + std::to_string(views) + " views of " + std::to_string(resolution) +
+                "² pixels exceed " + std::to_string(static_cast<long>(kMaxViewPicturePixels)) +
+                " pixels; ask for fewer views or a lower resolution");
+}
 
 Image worst_views_picture(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Eigen::MatrixXd& cadV,
                           const Eigen::MatrixXi& cadF, const EvalOptions& options,
@@ -26,13 +39,9 @@ Image worst_views_picture(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, co
   });
   worst.resize(std::min<size_t>(worst.size(), static_cast<size_t>(count)));
   const std::vector<Camera> cameras = cameras_around(cad_framing(cadV, cadF), options.views, options);
-  const int res = options.resolution, gap = 4;
+  const int res = options.resolution, gap = kGap;
   const int n = static_cast<int>(worst.size());
-  const double pixels_wide = static_cast<double>(n) * res + static_cast<double>(n - 1) * gap;
-  if (pixels_wide * res > kMaxViewPicturePixels)
-    throw Error("view pictures: " + std::to_string(n) + " views of " + std::to_string(res) +
-                "² pixels exceed " + std::to_string(static_cast<long>(kMaxViewPicturePixels)) +
-                " pixels; ask for fewer views or a lower resolution");
+  check_view_picture_size(n, res);
   Image img(n * res + (n - 1) * gap, res, kViewGap);
   for (int k = 0; k < n; ++k) {
     const std::vector<SilhouettePixel> pixels =

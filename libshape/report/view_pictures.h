@@ -25,6 +25,10 @@ constexpr Rgb kViewBoth{170, 170, 170}, kViewMeshOnly{220, 40, 40}, kViewCadOnly
 // rather than allocated.
 constexpr double kMaxViewPicturePixels = 64.0 * 1024 * 1024;
 
+// Throws shape::Error (one line) when a picture of `views` views at `resolution`² would exceed
+// kMaxViewPicturePixels, so that a caller can refuse it before any work. Never throws otherwise.
+void check_view_picture_size(int views, int resolution);
+
 // V (n×3), F (m×3): the converted mesh; cadV, cadF: its CAD model, in the same frame (as evaluate_pairs
 // reads them: eval/evaluate_set.h, read_evaluated_pair); views: the per-view records evaluate_conversion
 // gave for these meshes with `options`. Returns one row of the `count` views of lowest IoU (ties: the
