@@ -11,8 +11,8 @@ std::vector<SilhouettePixel> silhouette_pixels(const Eigen::MatrixXd& Va, const 
                                                const Eigen::MatrixXd& Vb, const Eigen::MatrixXi& Fb,
                                                const Camera& camera, int resolution) {
   if (resolution < 1)
-    throw Error("silhouette_ious: resolution must be positive, got " + std::to_string(resolution));
-  if (Va.cols() != 3 || Vb.cols() != 3) throw Error("silhouette_ious: vertices must be n×3");
+    throw Error("silhouette_pixels: resolution must be positive, got " + std::to_string(resolution));
+  if (Va.cols() != 3 || Vb.cols() != 3) throw Error("silhouette_pixels: vertices must be n×3");
   const FaceBuffer a =
       rasterize_faces(project_to_pixels(Va, camera, resolution, resolution), Fa, resolution, resolution);
   const FaceBuffer b =
