@@ -72,9 +72,11 @@ TEST(ReadMesh, OffAndStl) {
   EXPECT_EQ(F.rows(), 1);
 }
 
-TEST(ReadMesh, ObjPolygonsAndSlashesAndNegativeIndices) {
+TEST(ReadMesh, ObjPolygonsAndSlashesAndNegativeIndicesAndInlineComments) {
   TempDir tmp;
-  write(tmp / "q.obj", "# quad\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1 4/1\nf -4 -3 -2\n");
+  write(tmp / "q.obj",
+        "# quad\nv 0 0 0 # origin\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nusemtl Red # inline\n"
+        "f 1/1 2/1 3/1 4/1 # inline comment\nf -4 -3 -2#no space\n");
   Eigen::MatrixXd V;
   Eigen::MatrixXi F;
   read_mesh(tmp / "q.obj", V, F);

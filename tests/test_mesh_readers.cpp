@@ -287,6 +287,24 @@ TEST(ReadAssimp, GltfIsReadInAChildProcess) {
   EXPECT_EQ(m.V.row(1), Eigen::RowVector3d(1, 0, 0));
 }
 
+TEST(ReadAssimp, AGltfOfPointsOrLinesOnlyIsRefusedAsHavingNoFaces) {
+  TempDir tmp;
+  for (const int mode : {0, 1, 3}) {  // points, lines, a line strip
+    const std::string file = "mode" + std::to_string(mode) + ".gltf";
+    write(tmp / file,
+          R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],
+"meshes":[{"primitives":[{"attributes":{"POSITION":0},"mode":)" +
+              std::to_string(mode) + R"(}]}],
+"buffers":[{"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA","byteLength":36}],
+"bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":36}],
+"accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","max":[1,1,0],"min":[0,0,0]}]})");
+    const std::string msg = read_error(tmp / file);
+    EXPECT_NE(msg.find("no faces"), std::string::npos) << file << ": " << msg;
+    EXPECT_NE(msg.find("points or lines"), std::string::npos) << file << ": " << msg;
+    EXPECT_NE(msg.find(file), std::string::npos) << file << ": " << msg;
+  }
+}
+
 // How many faces of `m` have the corners `a`, `b`, `c` in this cyclic order (this orientation).
 int count_faces(const Mesh& m, const Eigen::RowVector3d& a, const Eigen::RowVector3d& b,
                 const Eigen::RowVector3d& c) {

@@ -65,7 +65,9 @@ void write_all(int fd, const void* data, std::size_t n) {
 // Meshes no node references are not part of the scene and are left out. A transform that mirrors
 // (negative determinant) reverses the triangles' winding, as glTF specifies, so outward faces stay outward.
 // The walk is iterative: a deep node chain in a malformed file must not overflow the child's stack.
-void collect_scene(const aiScene& scene, int fd, std::vector<double>& xyz, std::vector<std::int32_t>& tri) {
+// Returns how many of the meshes it met hold points or lines only (left out: they have no area).
+int collect_scene(const aiScene& scene, int fd, std::vector<double>& xyz, std::vector<std::int32_t>& tri) {
+  int without_triangles = 0;
   std::vector<std::pair<const aiNode*, aiMatrix4x4>> stack{
       {scene.mRootNode, scene.mRootNode->mTransformation}};
   while (!stack.empty()) {
@@ -76,7 +78,10 @@ void collect_scene(const aiScene& scene, int fd, std::vector<double>& xyz, std::
     for (unsigned k = 0; k < node->mNumMeshes; ++k) {
       if (node->mMeshes[k] >= scene.mNumMeshes) send_error(fd, "assimp returned a mesh index out of range");
       const aiMesh* mesh = scene.mMeshes[node->mMeshes[k]];
-      if (!(mesh->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
+      if (!(mesh->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) {
+        ++without_triangles;
+        continue;
+      }
       const std::size_t base = xyz.size() / 3;
       for (unsigned i = 0; i < mesh->mNumVertices; ++i) {
         const aiVector3D p = M * mesh->mVertices[i];
@@ -100,6 +105,7 @@ void collect_scene(const aiScene& scene, int fd, std::vector<double>& xyz, std::
     for (unsigned c = node->mNumChildren; c-- > 0;)
       stack.emplace_back(node->mChildren[c], M * node->mChildren[c]->mTransformation);
   }
+  return without_triangles;
 }
 
 [[noreturn]] void child_import(const std::string& file, int fd) {
@@ -112,7 +118,10 @@ void collect_scene(const aiScene& scene, int fd, std::vector<double>& xyz, std::
       send_error(fd, std::string("cannot be read as a mesh (") + importer.GetErrorString() + ")");
     std::vector<double> xyz;
     std::vector<std::int32_t> tri;
-    collect_scene(*scene, fd, xyz, tri);
+    const int without_triangles = collect_scene(*scene, fd, xyz, tri);
+    if (tri.empty() && without_triangles > 0)
+      send_error(fd, "empty mesh (no faces): its " + std::to_string(without_triangles) +
+                         " mesh(es) hold only points or lines");
     const std::uint64_t counts[2] = {xyz.size() / 3, tri.size() / 3};
     write_all(fd, "M", 1);
     write_all(fd, counts, sizeof counts);

@@ -126,8 +126,10 @@ void read_obj(const fs::path& path, Eigen::MatrixXd& V, Eigen::MatrixXi& F) {
   size_t line_no = 0;
   while (std::getline(in, line)) {
     ++line_no;
+    // A comment runs to the end of the line, also after a record (exporters and hand edits write them).
+    if (const size_t hash = line.find('#'); hash != std::string::npos) line.erase(hash);
     const size_t start = line.find_first_not_of(" \t\r");
-    if (start == std::string::npos || line[start] == '#') continue;
+    if (start == std::string::npos) continue;
     std::istringstream ls(line.substr(start));
     std::string tag;
     ls >> tag;

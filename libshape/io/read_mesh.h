@@ -27,7 +27,8 @@ void read_mesh(const std::filesystem::path& path, Eigen::MatrixXd& V, Eigen::Mat
 void read_apollo_json(const std::filesystem::path& path, Eigen::MatrixXd& V, Eigen::MatrixXi& F);
 
 // Reads a Wavefront OBJ file: `v x y z`, `f a b c ...` with 1-based or negative (relative) indices,
-// `a/b/c` forms accepted; other records ignored (see read_mesh for errors).
+// `a/b/c` forms accepted, `#` comments (to the end of any line) skipped; other records ignored (see
+// read_mesh for errors).
 void read_obj(const std::filesystem::path& path, Eigen::MatrixXd& V, Eigen::MatrixXi& F);
 
 // Reads a PLY file: ASCII, binary little- or big-endian; a `vertex` element with x, y, z of any scalar type
