@@ -353,6 +353,20 @@ TEST(PrepareCad, DecimatesAboveTheBudgetAndRecordsWhatItDid) {
   o.max_faces = 0;
   const Eigen::MatrixXd P = Eigen::MatrixXd::Ones(V.rows(), 3);
   EXPECT_THROW(shape::prepare_cad(P, F, o, "point.ply", PV, PF), shape::Error);
+  // A flat model (a sheet of zero height, then one just thinner than the limit) is refused, naming the
+  // file; one just thicker is accepted.
+  Eigen::MatrixXd sheet = V;
+  for (const double height : {0.0, 0.999 * shape::kMinThickness * 400}) {
+    sheet.col(1) = V.col(1) * (height / 200);  // V spans 200 (cm) in y, 400 in z
+    try {
+      shape::prepare_cad(sheet, F, o, "sheet.ply", PV, PF);
+      ADD_FAILURE() << "a sheet of height " << height << " was accepted";
+    } catch (const shape::Error& e) {
+      EXPECT_NE(std::string(e.what()).find("sheet.ply': the model is flat"), std::string::npos) << e.what();
+    }
+  }
+  sheet.col(1) = V.col(1) * (1.001 * shape::kMinThickness * 400 / 200);
+  EXPECT_NO_THROW(shape::prepare_cad(sheet, F, o, "sheet.ply", PV, PF));
 }
 
 TEST(FrameCli, BadFrameOptionsGetOneLineErrors) {

@@ -259,6 +259,10 @@ TEST(ReadStl, BadFilesAreRefused) {
        "fewer than 3"},
       {"word.stl", "solid x\nfacet normal 0 0 1\nouter loop\nvortex 0 0 0\n", "unknown keyword"},
       {"tiny.stl", "abc", "cannot be read as STL"},
+      // ASCII with a comment before 'solid' (Online3DViewer's test files): taken for binary, and the
+      // message says why it is not ASCII either.
+      {"comment.stl", "# comment\n" + std::string(100, ' ') + "\nsolid x\nendsolid x\n",
+       "it does not begin with 'solid'"},
       {"nan.stl",
        "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 nan "
        "0\nendloop\nendfacet\n"

@@ -127,7 +127,7 @@ void read_stl(const std::filesystem::path& path, Eigen::MatrixXd& V, Eigen::Matr
   } else {
     throw Error("'" + file + "': truncated: a binary STL of " + std::to_string(n) +
                 " triangles has 84 + 50 × " + std::to_string(n) + " bytes, but the file holds " +
-                std::to_string(bytes.size()));
+                std::to_string(bytes.size()) + " (and it is not ASCII: it does not begin with 'solid')");
   }
   mesh.finish(file, V, F);
 }

@@ -1,5 +1,6 @@
 #include "libshape/mesh/prepare_cad.h"
 
+#include <cstdio>
 #include <ctime>
 #include <fstream>
 #include <sstream>
@@ -71,6 +72,13 @@ CadPreparation prepare_cad(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, c
     throw Error("'" + what + "': " + e.what());
   }
   p.clean_seconds = thread_cpu_seconds() - t;
+  const Eigen::RowVector3d extent = CV.colwise().maxCoeff() - CV.colwise().minCoeff();
+  if (extent.minCoeff() < kMinThickness * extent.maxCoeff()) {
+    char dims[96];
+    std::snprintf(dims, sizeof dims, "%.6g × %.6g × %.6g", extent.x(), extent.y(), extent.z());
+    throw Error("'" + what + "': the model is flat (its bounding box is " + dims +
+                " in its own units); a conversion needs a model with three dimensions");
+  }
   t = thread_cpu_seconds();
   if (o.close_holes > 0) {
     Eigen::MatrixXd HV;
