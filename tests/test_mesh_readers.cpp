@@ -277,6 +277,37 @@ TEST(ReadStl, BadFilesAreRefused) {
   }
 }
 
+TEST(TextReaders, SkipAUtf8ByteOrderMarkAndRefuseUtf16) {
+  TempDir tmp;
+  const std::string bom = "\xEF\xBB\xBF";
+  const std::vector<std::pair<std::string, std::string>> files = {
+      {"t.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n"},
+      {"t.ply",
+       "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+       "element face 4\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n"
+       "3 0 1 2\n3 0 1 3\n3 0 2 3\n3 1 2 3\n"},
+      {"t.off", "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 3\n3 0 2 3\n3 1 2 3\n"},
+      {"t.stl",
+       "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 0 1\nendloop\nendfacet\n"
+       "endsolid t\n"},
+  };
+  for (const auto& [name, text] : files) {
+    write(tmp / name, text);
+    const Mesh plain = read(tmp / name);
+    write(tmp / ("bom-" + name), bom + text);  // the first vertex (OBJ) or keyword must not be lost
+    const Mesh with_bom = read(tmp / ("bom-" + name));
+    EXPECT_EQ(with_bom.V, plain.V) << name;
+    EXPECT_EQ(with_bom.F, plain.F) << name;
+    for (const std::string mark : {std::string("\xFF\xFE", 2), std::string("\xFE\xFF", 2)}) {
+      const std::string file = "utf16-" + name;
+      write(tmp / file, mark + text);
+      const std::string msg = read_error(tmp / file);
+      EXPECT_NE(msg.find("UTF-16 text"), std::string::npos) << file << ": " << msg;
+      EXPECT_NE(msg.find(file), std::string::npos) << file << ": " << msg;
+    }
+  }
+}
+
 TEST(ReadAssimp, GltfIsReadInAChildProcess) {
   TempDir tmp;
   write(tmp / "t.gltf",

@@ -3,7 +3,9 @@
 #include <charconv>
 #include <cmath>
 #include <limits>
+#include <utility>
 
+#include "libshape/core/error.h"
 #include "libshape/io/read_mesh.h"
 
 namespace shape::mesh_text {
@@ -36,6 +38,18 @@ std::vector<std::string_view> split_whitespace(std::string_view s) {
     if (i > start) out.push_back(s.substr(start, i - start));
   }
   return out;
+}
+
+std::size_t text_start(std::string_view text, const std::string& file) {
+  const auto begins = [&](std::string_view mark) { return text.substr(0, mark.size()) == mark; };
+  using namespace std::string_view_literals;
+  // UTF-32 LE begins with UTF-16 LE's mark, so it is tested first.
+  for (const auto& [mark, name] : {std::pair{"\xFF\xFE\0\0"sv, "UTF-32"}, std::pair{"\0\0\xFE\xFF"sv, "UTF-32"},
+                                   std::pair{"\xFF\xFE"sv, "UTF-16"}, std::pair{"\xFE\xFF"sv, "UTF-16"}})
+    if (begins(mark))
+      throw Error("'" + file + "': " + name +
+                  " text (it begins with a byte-order mark); save it as ASCII or UTF-8 to read it");
+  return begins("\xEF\xBB\xBF"sv) ? 3 : 0;
 }
 
 bool LineReader::next(std::string_view& line) {

@@ -18,6 +18,12 @@ bool parse_int(std::string_view s, long long& v);
 // The whitespace-separated tokens of `s` (spaces, tabs, CR, LF, vertical tab, form feed).
 std::vector<std::string_view> split_whitespace(std::string_view s);
 
+// Where the text of a text mesh file starts: after a UTF-8 byte-order mark (EF BB BF), which editors and
+// Windows exporters write and which would otherwise glue itself to the first keyword, else 0. Throws
+// shape::Error naming `file` when the text begins with a UTF-16 or UTF-32 byte-order mark: the readers
+// parse ASCII (UTF-8) text only, and such a file would otherwise read as empty or as garbage.
+std::size_t text_start(std::string_view text, const std::string& file);
+
 // One line at a time, LF, CRLF or lone-CR terminated, counting lines from 1.
 class LineReader {
  public:

@@ -126,6 +126,7 @@ void read_obj(const fs::path& path, Eigen::MatrixXd& V, Eigen::MatrixXi& F) {
   size_t line_no = 0;
   while (std::getline(in, line)) {
     ++line_no;
+    if (line_no == 1) line.erase(0, mesh_text::text_start(line, path.string()));
     // A comment runs to the end of the line, also after a record (exporters and hand edits write them).
     if (const size_t hash = line.find('#'); hash != std::string::npos) line.erase(hash);
     const size_t start = line.find_first_not_of(" \t\r");

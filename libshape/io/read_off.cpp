@@ -19,7 +19,7 @@ namespace {
 // The non-empty, comment-stripped lines of the file, with their line numbers.
 class OffLines {
  public:
-  explicit OffLines(std::string_view text) : lines_(text) {}
+  OffLines(std::string_view text, std::size_t start) : lines_(text, start) {}
   bool next(std::vector<std::string_view>& tokens) {
     std::string_view line;
     while (lines_.next(line)) {
@@ -61,7 +61,7 @@ void read_off(const std::filesystem::path& path, Eigen::MatrixXd& V, Eigen::Matr
     return Error("'" + file + "': line " + std::to_string(line) + ": " + what);
   };
 
-  OffLines lines(bytes);
+  OffLines lines(bytes, mesh_text::text_start(bytes, file));
   std::vector<std::string_view> tok;
   if (!lines.next(tok)) throw Error("'" + file + "': cannot be read as OFF: empty file");
   std::string_view rest;

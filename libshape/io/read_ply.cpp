@@ -183,7 +183,7 @@ void read_ply(const std::filesystem::path& path, Eigen::MatrixXd& V, Eigen::Matr
   const auto fail = [&](const std::string& what) -> Error { return Error("'" + file + "': " + what); };
   const auto not_ply = [&](const std::string& why) { return fail("cannot be read as PLY: " + why); };
 
-  mesh_text::LineReader lines(bytes);
+  mesh_text::LineReader lines(bytes, mesh_text::text_start(bytes, file));
   std::string_view line;
   if (!lines.next(line) || split_whitespace(line) != std::vector<std::string_view>{"ply"})
     throw not_ply("the first line is not 'ply'");

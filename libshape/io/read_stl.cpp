@@ -45,8 +45,9 @@ void read_binary_stl(const std::string& file, const std::string& bytes, std::uin
 
 // ASCII: solid NAME (facet normal x y z outer loop (vertex x y z)+ endloop endfacet)* endsolid [NAME],
 // repeated for several solids. Keywords are case-insensitive.
-void read_ascii_stl(const std::string& file, const std::string& bytes, mesh_text::MeshBuilder& mesh) {
-  mesh_text::LineReader lines(bytes);
+void read_ascii_stl(const std::string& file, const std::string& bytes, std::size_t start,
+                    mesh_text::MeshBuilder& mesh) {
+  mesh_text::LineReader lines(bytes, start);
   std::string_view line;
   const auto fail = [&](const std::string& what) {
     return Error("'" + file + "': line " + std::to_string(lines.line_number()) + ": " + what);
@@ -112,7 +113,10 @@ void read_stl(const std::filesystem::path& path, Eigen::MatrixXd& V, Eigen::Matr
   std::uint32_t n = 0;
   if (bytes.size() >= 84) std::memcpy(&n, bytes.data() + 80, 4);
   const bool binary = bytes.size() >= 84 && bytes.size() - 84 == 50 * static_cast<std::uint64_t>(n);
-  const auto head = mesh_text::split_whitespace(std::string_view(bytes).substr(0, 512));
+  // A binary file's 80-byte header is arbitrary, so the byte-order mark is looked for only when the size
+  // does not make the file binary.
+  const std::size_t text = binary ? 0 : mesh_text::text_start(bytes, file);
+  const auto head = mesh_text::split_whitespace(std::string_view(bytes).substr(text, 512));
   const std::string_view start = head.empty() ? std::string_view() : head[0];
   if (binary &&
       3 * static_cast<std::uint64_t>(n) > static_cast<std::uint64_t>(std::numeric_limits<int>::max()))
@@ -120,7 +124,7 @@ void read_stl(const std::filesystem::path& path, Eigen::MatrixXd& V, Eigen::Matr
   if (binary) {
     read_binary_stl(file, bytes, n, mesh);
   } else if (iequals(start, "solid")) {
-    read_ascii_stl(file, bytes, mesh);
+    read_ascii_stl(file, bytes, text, mesh);
   } else if (bytes.size() < 84) {
     throw Error("'" + file + "': cannot be read as STL: " + std::to_string(bytes.size()) +
                 " bytes, shorter than a binary STL header, and not ASCII ('solid ...')");
