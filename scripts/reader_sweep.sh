@@ -29,14 +29,15 @@ run() {
   local stage=$1 file=$2
   shift 2
   local start rc
-  start=$(date +%s.%N)
+  start=$(date +%s%N)
   timeout "$LIMIT" "$@" > "$WORK/out" 2> "$WORK/err"
   rc=$?
-  local seconds lines named=0
-  seconds=$(echo "$(date +%s.%N) - $start" | bc)
+  local ms lines named=0
+  ms=$((($(date +%s%N) - start) / 1000000))
   lines=$(wc -l < "$WORK/err")
   grep -qF -- "$file" "$WORK/err" && named=1
-  printf '%s\t%s\t%d\t%.1f\t%d\t%d\t%s\n' "${file#"$DIR"/}" "$stage" "$rc" "$seconds" "$lines" "$named" \
+  printf '%s\t%s\t%d\t%d.%03d\t%d\t%d\t%s\n' "${file#"$DIR"/}" "$stage" "$rc" $((ms / 1000)) $((ms % 1000)) \
+    "$lines" "$named" \
     "$(head -c 300 "$WORK/err" | tr '\n\t' '  ')" >> "$OUT.tmp"
   return $rc
 }
