@@ -66,5 +66,5 @@ awk -F'\t' '
         s, n[s], ok[s], refused[s], bad[s], crashed[s], hung[s]
       fail += bad[s] + crashed[s] + hung[s]
     }
-    exit fail > 0
+    exit (fail > 0)
   }' "$OUT"

@@ -298,11 +298,15 @@ TEST(TextReaders, SkipAUtf8ByteOrderMarkAndRefuseUtf16) {
     const Mesh with_bom = read(tmp / ("bom-" + name));
     EXPECT_EQ(with_bom.V, plain.V) << name;
     EXPECT_EQ(with_bom.F, plain.F) << name;
-    for (const std::string mark : {std::string("\xFF\xFE", 2), std::string("\xFE\xFF", 2)}) {
-      const std::string file = "utf16-" + name;
+    const std::vector<std::pair<std::string, std::string>> marks = {{std::string("\xFF\xFE", 2), "UTF-16"},
+                                                                    {std::string("\xFE\xFF", 2), "UTF-16"},
+                                                                    {std::string("\xFF\xFE\0\0", 4), "UTF-32"}};
+    for (std::size_t k = 0; k < marks.size(); ++k) {
+      const auto& [mark, encoding] = marks[k];
+      const std::string file = "mark" + std::to_string(k) + "-" + name;
       write(tmp / file, mark + text);
       const std::string msg = read_error(tmp / file);
-      EXPECT_NE(msg.find("UTF-16 text"), std::string::npos) << file << ": " << msg;
+      EXPECT_NE(msg.find(encoding + " text"), std::string::npos) << file << ": " << msg;
       EXPECT_NE(msg.find(file), std::string::npos) << file << ": " << msg;
     }
   }
