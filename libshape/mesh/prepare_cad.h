@@ -41,16 +41,17 @@ void from_json(const nlohmann::json& j, CadPreparation& p);
 void to_json(nlohmann::json& j, const PrepareOptions& o);
 void from_json(const nlohmann::json& j, PrepareOptions& o);
 
+// The smallest bounding-box extent, as a share of the largest, of a model prepare_cad accepts. A sheet, a
+// decal or a 2-D drawing has no silhouette to fit from the side, and its conversion is a folded sheet.
+constexpr double kMinThickness = 1e-3;
+
 // Cleans V n×3, F m×3, closes holes when options.close_holes > 0, decimates to options.max_faces when above it, and maps the result to the canonical
 // frame: outV (metres, canonical frame), outF overwritten. The frame is computed on the cleaned model
 // before decimation, so applying it to the model as read (apply_frame) gives the frame the evaluation
 // compares against. `what` (the file) is named in every error. Throws shape::Error as clean_cad,
 // decimate_mesh and canonical_frame do, each message naming `what`, when max_faces is in [1, 3], when
 // close_holes is negative or in [1, 2], and when the cleaned model is flat: its bounding box's smallest
-// extent below kMinThickness × its largest (a sheet, a decal or a 2-D drawing has no silhouette to fit
-// from the side, and its conversion would be a folded sheet).
-constexpr double kMinThickness = 1e-3;
-
+// extent below kMinThickness × its largest.
 CadPreparation prepare_cad(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const PrepareOptions& options,
                            const std::string& what, Eigen::MatrixXd& outV, Eigen::MatrixXi& outF);
 
