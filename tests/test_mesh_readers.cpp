@@ -312,14 +312,20 @@ TEST(TextReaders, SkipAUtf8ByteOrderMarkAndRefuseUtf16) {
   }
 }
 
-TEST(ReadAssimp, GltfIsReadInAChildProcess) {
-  TempDir tmp;
-  write(tmp / "t.gltf",
-        R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],
-"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],
+// A glTF of one node and one primitive over the three corners (0,0,0), (1,0,0), (0,1,0); `primitive_mode`
+// appended to the primitive (e.g. `,"mode":0`), empty for triangles.
+std::string one_primitive_gltf(const std::string& primitive_mode = "") {
+  return R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],
+"meshes":[{"primitives":[{"attributes":{"POSITION":0})" +
+         primitive_mode + R"(}]}],
 "buffers":[{"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA","byteLength":36}],
 "bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":36}],
-"accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","max":[1,1,0],"min":[0,0,0]}]})");
+"accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","max":[1,1,0],"min":[0,0,0]}]})";
+}
+
+TEST(ReadAssimp, GltfIsReadInAChildProcess) {
+  TempDir tmp;
+  write(tmp / "t.gltf", one_primitive_gltf());
   const Mesh m = read(tmp / "t.gltf");
   ASSERT_EQ(m.V.rows(), 3);
   ASSERT_EQ(m.F.rows(), 1);
@@ -330,13 +336,7 @@ TEST(ReadAssimp, AGltfOfPointsOrLinesOnlyIsRefusedAsHavingNoFaces) {
   TempDir tmp;
   for (const int mode : {0, 1, 3}) {  // points, lines, a line strip
     const std::string file = "mode" + std::to_string(mode) + ".gltf";
-    write(tmp / file,
-          R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],
-"meshes":[{"primitives":[{"attributes":{"POSITION":0},"mode":)" +
-              std::to_string(mode) + R"(}]}],
-"buffers":[{"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA","byteLength":36}],
-"bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":36}],
-"accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","max":[1,1,0],"min":[0,0,0]}]})");
+    write(tmp / file, one_primitive_gltf(",\"mode\":" + std::to_string(mode)));
     const std::string msg = read_error(tmp / file);
     EXPECT_NE(msg.find("no faces"), std::string::npos) << file << ": " << msg;
     EXPECT_NE(msg.find("points or lines"), std::string::npos) << file << ": " << msg;
