@@ -134,10 +134,11 @@ TEST(SagittalPlane, SymmetricConversionMirrorsAboutTheFoundPlane) {
   const Eigen::VectorXi mirror = shape::mirror_map(T, TF).vertex;
   const double tol = 1e-12 * (car.V.colwise().maxCoeff() - car.V.colwise().minCoeff()).norm();
   for (const std::string mode : {"search", "box"}) {
-    const auto run = shape::test::run_cli("deform --cad '" + (dir / "car.obj").string() +
-                                          "' --schedule 32:1e-4:15,64:2.5e-5:10 --views 16 --surface-weight "
-                                          "0 --orientation-repair-rounds 0 --threads 1 --mirror-plane " +
-                                          mode + " --out '" + (dir / mode).string() + "'");
+    const auto run = shape::test::run_cli(
+        "deform --cad '" + (dir / "car.obj").string() +
+        "' --schedule 32:1e-4:15,64:2.5e-5:10 --views 16 --surface-weight "
+        "0 --orientation-repair-rounds 0 --symmetry-min-mirror-iou 0 --threads 1 --mirror-plane " +
+        mode + " --out '" + (dir / mode).string() + "'");
     ASSERT_EQ(run.status, 0) << run.output;
     EXPECT_NE(run.output.find("asymmetric CAD"), std::string::npos) << run.output;
     const nlohmann::json rec = read_json(dir / mode / "car.json");

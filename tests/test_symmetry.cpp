@@ -300,6 +300,7 @@ TEST(DeformToTemplate, SymmetricConversionIsExactlyMirrorSymmetric) {
   o.thin_stages.clear();  // a short test schedule: no 256²/512² thin stages
   o.surface_views = 24;
   o.surface_resolution = 128;
+  o.symmetry_min_cad_mirror_iou = 0;  // the symmetric run itself, however lopsided the CAD
   for (int grid : {15, 4}) {
     Eigen::MatrixXd T;
     Eigen::MatrixXi TF;
@@ -350,6 +351,47 @@ TEST(DeformToTemplate, SymmetricConversionIsExactlyMirrorSymmetric) {
   EXPECT_NO_THROW(shape::deform_to_template(B, BF, T, TF, o));
 }
 
+// A CAD whose mirror agreement comes out below DeformOptions::symmetry_min_cad_mirror_iou is converted again
+// without symmetry from half the views, and the result is exactly that run's; at a floor of 0 the symmetric
+// run is kept.
+TEST(DeformToTemplate, AnAsymmetricCadIsConvertedAgainWithoutSymmetry) {
+  Eigen::MatrixXd B, T;
+  Eigen::MatrixXi BF, TF;
+  lopsided_box(B, BF);
+  shape::make_spherified_cube(4, T, TF);
+  shape::DeformOptions o;
+  o.views = 16;
+  o.views_per_iteration = 8;
+  o.stages = {{32, 1e-4, 30}, {64, 2.5e-5, 20}};
+  o.thin_stages.clear();
+  o.surface_views = 24;
+  o.surface_resolution = 128;
+  o.symmetry_min_cad_mirror_iou = 0;
+  const shape::DeformResult sym = shape::deform_to_template(B, BF, T, TF, o);
+  EXPECT_FALSE(sym.symmetry_dropped);
+  ASSERT_TRUE(sym.mirror_plane.has_value());
+  ASSERT_GT(sym.cad_mirror_iou, 0.5);
+  ASSERT_LT(sym.cad_mirror_iou, 0.98);  // the block on one side (as in the test above)
+  o.symmetry_min_cad_mirror_iou = 0.99;
+  const shape::DeformResult r = shape::deform_to_template(B, BF, T, TF, o);
+  EXPECT_TRUE(r.symmetry_dropped);
+  EXPECT_FALSE(r.mirror_plane.has_value());
+  EXPECT_EQ(r.cad_mirror_iou, sym.cad_mirror_iou);  // the symmetric run's figure, which decided it
+  auto off = o;
+  off.symmetry = false;
+  off.views = 8;
+  const shape::DeformResult a = shape::deform_to_template(B, BF, T, TF, off);
+  EXPECT_FALSE(a.symmetry_dropped);
+  EXPECT_EQ(r.V, a.V);  // deterministic: exactly the run without symmetry
+  EXPECT_EQ(r.train_iou, a.train_iou);
+  EXPECT_GT(r.cpu_seconds, a.cpu_seconds);  // both runs counted
+  // At the CAD's own figure the symmetric run is kept: the run is repeated only strictly below it.
+  o.symmetry_min_cad_mirror_iou = sym.cad_mirror_iou;
+  EXPECT_FALSE(shape::deform_to_template(B, BF, T, TF, o).symmetry_dropped);
+  o.symmetry_min_cad_mirror_iou = 1.5;
+  EXPECT_THROW(shape::deform_to_template(B, BF, T, TF, o), shape::Error);
+}
+
 // `--no-symmetry` gives what the converter gave before symmetric conversion existed: the vertex sum of a
 // short conversion of the lopsided box as shapekit 6809297 (main before this change) wrote it (with the
 // orientation barrier and repair, the thin-part weights and the completeness term, which came later, turned
@@ -398,6 +440,17 @@ TEST(DeformCli, NoSymmetryGivesTheOldResultAndTheSettingIsRecorded) {
   };
   EXPECT_EQ(read_json(dir / "off" / "box.json")["parameters"]["symmetry"], false);
   EXPECT_EQ(read_json(dir / "on" / "box.json")["parameters"]["symmetry"], true);
+  EXPECT_EQ(read_json(dir / "on" / "box.json")["parameters"]["symmetry_min_cad_mirror_iou"], 0.95);
+  // Above the box's mirror agreement (below 0.98, DeformToTemplate tests): converted again, said and recorded.
+  const auto again = shape::test::run_cli(common + " --symmetry-min-mirror-iou 0.99 --out '" +
+                                          (dir / "again").string() + "'");
+  ASSERT_EQ(again.status, 0) << again.output;
+  EXPECT_NE(again.output.find("symmetry dropped: the CAD's mirror agreement"), std::string::npos)
+      << again.output;
+  const nlohmann::json rec = read_json(dir / "again" / "box.json");
+  EXPECT_EQ(rec["symmetry_dropped"], true);
+  EXPECT_EQ(rec["parameters"]["symmetry_min_cad_mirror_iou"], 0.99);
+  EXPECT_TRUE(rec["quality"]["mirror_plane"].is_null());
   // Without --views: 64 views in mirror pairs, or the 32 of the non-symmetric default.
   for (const std::string& mode : {"", " --no-symmetry"}) {
     const auto out = dir / ("default" + mode.substr(mode.empty() ? 0 : 3));

@@ -48,6 +48,7 @@ struct Options {
          thin_flatten_weight = -1, completeness_weight = -1, completeness_inside_weight = -1,
          thin_camera_distance = 0, thin_viewing_angle = 0, thin_polish_lr = 0;
   unsigned seed = 0;
+  double symmetry_min_mirror_iou = -1;
   bool reference = false, no_symmetry = false, full_surface_queries = false;
   shape::PrepareOptions prepare;
 };
@@ -58,6 +59,7 @@ shape::DeformOptions make_options(const Options& o) {
   if (o.views > 0) d.views = o.views;
   if (o.views_per_iteration >= 0) d.views_per_iteration = o.views_per_iteration;
   d.seed = o.seed;
+  if (o.symmetry_min_mirror_iou >= 0) d.symmetry_min_cad_mirror_iou = o.symmetry_min_mirror_iou;
   if (o.surface_weight >= 0) d.surface_weight = o.surface_weight;
   if (o.orientation_weight >= 0) d.orientation_weight = o.orientation_weight;
   if (o.orientation_repair_rounds >= 0) d.orientation_repair_rounds = o.orientation_repair_rounds;
@@ -287,6 +289,11 @@ shapekit::Command cmd(
       app.add_flag("--no-symmetry", o->no_symmetry,
                    "let the template's mirror pairs move independently (default: the result is exactly "
                    "mirror-symmetric about the width axis and half the views are rendered)");
+      app.add_option(
+             "--symmetry-min-mirror-iou", o->symmetry_min_mirror_iou,
+             "a CAD whose mirror agreement (quality.cad_mirror_iou) comes out below this is converted "
+             "again without symmetry, and that result kept (default 0.95; 0: never)")
+          ->check(CLI::Range(0.0, 1.0));
       shapekit::add_mirror_plane_option(app, o->mirror_plane);
       shapekit::add_prepare_options(app, o->prepare);
       return [o] {
@@ -314,6 +321,16 @@ shapekit::Command cmd(
                           j.seconds, j.cpu_seconds, j.quality.flipped_faces, j.quality.self_intersections);
             line = buf;
             line += "\n      frame: " + shape::describe(j.preparation.frame);
+            if (j.symmetry_dropped) {
+              char sym[200];
+              std::snprintf(
+                  sym, sizeof sym,
+                  "\n      symmetry dropped: the CAD's mirror agreement %.4f is below %.2f, so it was "
+                  "converted again without symmetry (%d views)",
+                  j.quality.cad_mirror_iou, j.parameters.symmetry_min_cad_mirror_iou,
+                  std::max(1, j.parameters.views / 2));
+              line += sym;
+            }
             for (const shape::DeformRun& run : j.runs)
               if (run.kept)
                 line += "\n      thin parts: kept the run of seed " + std::to_string(run.seed) + " of " +

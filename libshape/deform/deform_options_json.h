@@ -43,6 +43,6 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(
     repeat_below_iou, repeat_min_gain, max_stage_repeats, thin_laplacian_weight, thin_flatten_weight,
     thin_stages, thin_views, thin_camera_distance, thin_viewing_angle_deg, thin_restarts, thin_polish_steps,
     thin_polish_lr, thin_repair_rings, untangle_rounds, plateau_window, plateau_min_gain, lr, beta1, beta2,
-    stage_end_lr, init, shrink_wrap, init_shape, init_fill, cull_eps, seed, symmetry, mirror_plane)
+    stage_end_lr, init, shrink_wrap, init_shape, init_fill, cull_eps, seed, symmetry, symmetry_min_cad_mirror_iou, mirror_plane)
 
 }  // namespace shape

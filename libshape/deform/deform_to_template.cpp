@@ -146,6 +146,8 @@ void validate_deform_options(const DeformOptions& o) {
     throw Error(
         "deform: repeat_below_iou must be in [0, 1], repeat_min_gain finite and ≥ 0, max_stage_repeats, "
         "untangle_rounds, thin_restarts and thin_polish_steps ≥ 0");
+  if (!(o.symmetry_min_cad_mirror_iou >= 0 && o.symmetry_min_cad_mirror_iou <= 1))
+    throw Error("deform: symmetry_min_cad_mirror_iou must be in [0, 1]");
   if (!(o.thin_polish_lr > 0) || !std::isfinite(o.thin_polish_lr))
     throw Error("deform: thin_polish_lr must be positive and finite");
   if (o.thin_repair_rings < -1) throw Error("deform: thin_repair_rings must be ≥ −1");
@@ -454,12 +456,10 @@ DeformResult deform_once(const Eigen::MatrixXd& cadV, const Eigen::MatrixXi& cad
   return r;
 }
 
-}  // namespace
-
-DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::MatrixXi& cadF,
-                                const Eigen::MatrixXd& templV, const Eigen::MatrixXi& templF,
-                                const DeformOptions& o) {
-  validate_deform_options(o);
+// One conversion with its thin-part restarts (DeformOptions::thin_restarts).
+DeformResult deform_with_restarts(const Eigen::MatrixXd& cadV, const Eigen::MatrixXi& cadF,
+                                  const Eigen::MatrixXd& templV, const Eigen::MatrixXi& templF,
+                                  const DeformOptions& o) {
   DeformResult best = deform_once(cadV, cadF, templV, templF, o);
   if (!best.thin_parts || o.thin_restarts == 0) return best;
   double seconds = best.seconds, cpu_seconds = best.cpu_seconds;
@@ -480,6 +480,25 @@ DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::Matrix
   best.seconds = seconds;
   best.cpu_seconds = cpu_seconds;
   return best;
+}
+
+}  // namespace
+
+DeformResult deform_to_template(const Eigen::MatrixXd& cadV, const Eigen::MatrixXi& cadF,
+                                const Eigen::MatrixXd& templV, const Eigen::MatrixXi& templF,
+                                const DeformOptions& o) {
+  validate_deform_options(o);
+  DeformResult r = deform_with_restarts(cadV, cadF, templV, templF, o);
+  if (!o.symmetry || r.cad_mirror_iou < 0 || r.cad_mirror_iou >= o.symmetry_min_cad_mirror_iou) return r;
+  DeformOptions off = o;
+  off.symmetry = false;
+  off.views = std::max(1, o.views / 2);
+  DeformResult a = deform_with_restarts(cadV, cadF, templV, templF, off);
+  a.cad_mirror_iou = r.cad_mirror_iou;
+  a.symmetry_dropped = true;
+  a.seconds += r.seconds;
+  a.cpu_seconds += r.cpu_seconds;
+  return a;
 }
 
 }  // namespace shape

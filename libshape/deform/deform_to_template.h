@@ -216,6 +216,11 @@ struct DeformOptions {
   // views_per_iteration still counts views, a pair counting two, so a step renders about half as many.
   // Off: the template's vertices move independently from the Fibonacci views (the behaviour before).
   bool symmetry = true;
+  // Symmetric conversions of a CAD whose own mirror agreement (DeformResult::cad_mirror_iou) comes out
+  // below this run again without symmetry, from half the views (as `--no-symmetry`'s default is 32 where
+  // the symmetric one is 64), and the result is that run's (DeformResult::symmetry_dropped): a symmetric
+  // mesh cannot follow a CAD that is not (docs/conversion.md, "Symmetric conversion"). 0: never.
+  double symmetry_min_cad_mirror_iou = 0.95;
   // Symmetric conversions: the plane x = c mirrored about, the CAD's sagittal plane (Search) or its box
   // centre (Box); the normalization's centre in x is c either way, and the result records the plane and
   // the CAD's asymmetry about it (DeformResult::mirror_plane). Unused without symmetry.
@@ -254,6 +259,10 @@ struct DeformResult {
   // mirror camera pairs of the hard-silhouette IoU between one camera's target and its partner's flipped
   // (1 for a CAD symmetric about the plane; at the last stage's resolution); −1 when no pair was used.
   double cad_mirror_iou = -1;
+  // The symmetric run's cad_mirror_iou was below DeformOptions::symmetry_min_cad_mirror_iou, so this is
+  // the run without symmetry (cad_mirror_iou keeps the symmetric run's figure, mirror_plane is absent,
+  // runs are the second run's; seconds and cpu_seconds count both).
+  bool symmetry_dropped = false;
   // Symmetric conversions: the plane mirrored about (offset, CAD frame, metres) with the CAD's box centre
   // and its asymmetry figures there (mesh/sagittal_plane.h: sagittal_plane, or sagittal_plane_at the box
   // centre for MirrorPlane::Box); absent otherwise.

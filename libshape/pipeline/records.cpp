@@ -31,6 +31,7 @@ ConversionRecord make_conversion_record(const std::string& input, const std::str
   c.stage_steps = r.stage_steps;
   c.thin_parts = r.thin_parts;
   c.runs = r.runs;
+  c.symmetry_dropped = r.symmetry_dropped;
   c.seconds = r.seconds;
   c.cpu_seconds = r.cpu_seconds;
   const MeshInfo info = mesh_info(r.V, r.F);

@@ -99,12 +99,13 @@ struct ConversionRecord {
   std::vector<int> stage_steps;   // DeformResult::stage_steps
   bool thin_parts = false;        // DeformResult::thin_parts (thin-part regularizer weights were used)
   std::vector<DeformRun> runs;    // DeformResult::runs (the thin-part restarts; empty: one run)
+  bool symmetry_dropped = false;  // DeformResult::symmetry_dropped (converted again without symmetry)
   double seconds = 0, cpu_seconds = 0;
   ConversionQuality quality;
 };
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ConversionRecord, input, output, prepare, preparation, parameters,
                                    normalization, losses, surface_faces, iterations, stage_iou, stage_steps,
-                                   thin_parts, runs, seconds, cpu_seconds, quality)
+                                   thin_parts, runs, symmetry_dropped, seconds, cpu_seconds, quality)
 
 // The record of one conversion of `input`, prepared with `prepare` (which did `preparation`) and deformed
 // with `options`, whose mesh went to `output`: the result's figures and the quality of its mesh (mesh_info,
