@@ -322,13 +322,12 @@ shapekit::Command cmd(
             line = buf;
             line += "\n      frame: " + shape::describe(j.preparation.frame);
             if (j.symmetry_dropped) {
-              char sym[200];
+              char sym[160];
               std::snprintf(
                   sym, sizeof sym,
                   "\n      symmetry dropped: the CAD's mirror agreement %.4f is below %.2f, so it was "
-                  "converted again without symmetry (%d views)",
-                  j.quality.cad_mirror_iou, j.parameters.symmetry_min_cad_mirror_iou,
-                  std::max(1, j.parameters.views / 2));
+                  "converted again without symmetry",
+                  j.quality.cad_mirror_iou, j.parameters.symmetry_min_cad_mirror_iou);
               line += sym;
             }
             for (const shape::DeformRun& run : j.runs)

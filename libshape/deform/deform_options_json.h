@@ -34,15 +34,18 @@ inline void from_json(const nlohmann::json& j, InitShape& s) {
   s.V.resize(0, 3);
 }
 
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(
-    DeformOptions, views, camera_angles, views_per_iteration, camera_distance, viewing_angle_deg, view_phase,
-    stages, laplacian_weight, flatten_weight, surface_weight, surface_epsilon, surface_views,
-    surface_resolution, surface_half_queries, surface_query_interval, completeness_weight,
-    completeness_samples, completeness_stages, completeness_query_interval, completeness_inside_weight,
-    orientation_weight, orientation_margin, orientation_repair_rounds, orientation_repair_steps,
-    repeat_below_iou, repeat_min_gain, max_stage_repeats, thin_laplacian_weight, thin_flatten_weight,
-    thin_stages, thin_views, thin_camera_distance, thin_viewing_angle_deg, thin_restarts, thin_polish_steps,
-    thin_polish_lr, thin_repair_rings, untangle_rounds, plateau_window, plateau_min_gain, lr, beta1, beta2,
-    stage_end_lr, init, shrink_wrap, init_shape, init_fill, cull_eps, seed, symmetry, symmetry_min_cad_mirror_iou, mirror_plane)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(DeformOptions, views, camera_angles, views_per_iteration, camera_distance,
+                                   viewing_angle_deg, view_phase, stages, laplacian_weight, flatten_weight,
+                                   surface_weight, surface_epsilon, surface_views, surface_resolution,
+                                   surface_half_queries, surface_query_interval, completeness_weight,
+                                   completeness_samples, completeness_stages, completeness_query_interval,
+                                   completeness_inside_weight, orientation_weight, orientation_margin,
+                                   orientation_repair_rounds, orientation_repair_steps, repeat_below_iou,
+                                   repeat_min_gain, max_stage_repeats, thin_laplacian_weight,
+                                   thin_flatten_weight, thin_stages, thin_views, thin_camera_distance,
+                                   thin_viewing_angle_deg, thin_restarts, thin_polish_steps, thin_polish_lr,
+                                   thin_repair_rings, untangle_rounds, plateau_window, plateau_min_gain, lr,
+                                   beta1, beta2, stage_end_lr, init, shrink_wrap, init_shape, init_fill,
+                                   cull_eps, seed, symmetry, symmetry_min_cad_mirror_iou, mirror_plane)
 
 }  // namespace shape

@@ -12,7 +12,9 @@
 // weighted uniform-Laplacian and flatten (dihedral) regularizers, minimized with Adam. The pieces have their
 // own headers: deform/vertex_parametrization.h (the unknowns and the chain rule), deform/deform_objective.h
 // (loss, regularizers and 3D term, one value and gradient) and deform/adam.h (the optimizer, lr decay);
-// this function normalizes, initializes, schedules the stages and views, and measures the result.
+// this function normalizes, initializes, schedules the stages and views, and measures the result. A
+// symmetric conversion of a CAD that is itself not symmetric enough (DeformOptions::
+// symmetry_min_cad_mirror_iou) is run again without symmetry, and that run is the result.
 //
 // Input: cadV (n×3, metres), cadF (m×3, indices into cadV; orientation and manifoldness irrelevant), the
 // template (closed genus 0, e.g. load_template), options. Output: the template's vertices deformed and mapped
