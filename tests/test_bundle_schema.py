@@ -121,7 +121,8 @@ def main():
         run("synth", "--out", inp, "--cars", 4, "--instances", 6)
         run("build", "--cad", inp / "car_models_json", "--models", inp / "car_models.csv",
             "--annotations", inp / "keypoints_vote.json", "--intrinsics", inp / "camera_intrinsic.json",
-            "--out", bundle, "--schedule", "quick", "--eval", "quick", "--clusters", 2, "--quiet")
+            "--out", bundle, "--schedule", "quick", "--eval", "quick", "--clusters", 2, "--quiet",
+            "--symmetry-min-mirror-iou", 0.9)
         validate_schemas(bundle)
         r = run("validate", bundle)
         assert ": ok (" in r.stdout, r.stdout
@@ -132,6 +133,9 @@ def main():
         assert (mirror[mirror] == np.arange(1352)).all()
         manifest = json.loads((bundle / "manifest.json").read_text())
         assert manifest["template"]["mirror"]["map"] == mirror.tolist()
+        # build's symmetry floor reaches every conversion's parameters; the synthetic cars are symmetric.
+        assert all(c["conversion"]["parameters"]["symmetry_min_cad_mirror_iou"] == 0.9 and
+                   not c["conversion"]["symmetry_dropped"] for c in manifest["cars"]), manifest["cars"][0]["conversion"]
 
         # Flip pairs derived from the data agree with the synthetic names (right_X <-> left_X).
         kp = json.loads((bundle / "keypoints.json").read_text())

@@ -19,6 +19,7 @@ struct Options {
   std::string schedule = "default", eval = "default", shard, normalization = "center", init_mesh,
               mirror_plane = "search";
   int views = 0;
+  double symmetry_min_mirror_iou = shape::DeformOptions().symmetry_min_cad_mirror_iou;
   bool quiet = false, log_json = false, no_symmetry = false;
   bool no_surface_points = false;
 };
@@ -61,6 +62,7 @@ shapekit::Command cmd(
                      "mean-shape of a first build's meshes), scaled to each CAD's box");
       app.add_flag("--no-symmetry", o->no_symmetry,
                    "conversion: let the template's mirror pairs move independently (default: symmetric)");
+      shapekit::add_symmetry_floor_option(app, o->symmetry_min_mirror_iou);
       shapekit::add_mirror_plane_option(app, o->mirror_plane);
       app.add_option("--eval", o->eval, "evaluation preset: quick or default")->capture_default_str();
       app.add_option("--clusters", b.cluster.k, "number of shape clusters")
@@ -122,6 +124,7 @@ shapekit::Command cmd(
         b.surface.enabled = !o->no_surface_points;
         if (o->views > 0) b.deform.views = o->views;
         b.deform.mirror_plane = nlohmann::json(o->mirror_plane).get<shape::MirrorPlane>();
+        b.deform.symmetry_min_cad_mirror_iou = o->symmetry_min_mirror_iou;
         if (!o->init_mesh.empty()) {
           b.deform.init = shape::DeformInit::Shape;
           b.deform.init_shape = shape::read_init_shape(o->init_mesh);

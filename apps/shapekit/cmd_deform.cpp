@@ -48,7 +48,7 @@ struct Options {
          thin_flatten_weight = -1, completeness_weight = -1, completeness_inside_weight = -1,
          thin_camera_distance = 0, thin_viewing_angle = 0, thin_polish_lr = 0;
   unsigned seed = 0;
-  double symmetry_min_mirror_iou = -1;
+  double symmetry_min_mirror_iou = shape::DeformOptions().symmetry_min_cad_mirror_iou;
   bool reference = false, no_symmetry = false, full_surface_queries = false;
   shape::PrepareOptions prepare;
 };
@@ -59,7 +59,7 @@ shape::DeformOptions make_options(const Options& o) {
   if (o.views > 0) d.views = o.views;
   if (o.views_per_iteration >= 0) d.views_per_iteration = o.views_per_iteration;
   d.seed = o.seed;
-  if (o.symmetry_min_mirror_iou >= 0) d.symmetry_min_cad_mirror_iou = o.symmetry_min_mirror_iou;
+  d.symmetry_min_cad_mirror_iou = o.symmetry_min_mirror_iou;
   if (o.surface_weight >= 0) d.surface_weight = o.surface_weight;
   if (o.orientation_weight >= 0) d.orientation_weight = o.orientation_weight;
   if (o.orientation_repair_rounds >= 0) d.orientation_repair_rounds = o.orientation_repair_rounds;
@@ -289,11 +289,7 @@ shapekit::Command cmd(
       app.add_flag("--no-symmetry", o->no_symmetry,
                    "let the template's mirror pairs move independently (default: the result is exactly "
                    "mirror-symmetric about the width axis and half the views are rendered)");
-      app.add_option(
-             "--symmetry-min-mirror-iou", o->symmetry_min_mirror_iou,
-             "a CAD whose mirror agreement (quality.cad_mirror_iou) comes out below this is converted "
-             "again without symmetry, and that result kept (default 0.95; 0: never)")
-          ->check(CLI::Range(0.0, 1.0));
+      shapekit::add_symmetry_floor_option(app, o->symmetry_min_mirror_iou);
       shapekit::add_mirror_plane_option(app, o->mirror_plane);
       shapekit::add_prepare_options(app, o->prepare);
       return [o] {

@@ -40,4 +40,14 @@ inline void add_mirror_plane_option(CLI::App& app, std::string& mirror_plane) {
       ->check(CLI::IsMember({"search", "box"}));
 }
 
+// `deform` and `build`: below which CAD mirror agreement a symmetric conversion runs again without symmetry
+// (DeformOptions::symmetry_min_cad_mirror_iou; `floor` holds its default going in).
+inline void add_symmetry_floor_option(CLI::App& app, double& floor) {
+  app.add_option("--symmetry-min-mirror-iou", floor,
+                 "a CAD whose mirror agreement (quality.cad_mirror_iou) comes out below this is converted "
+                 "again without symmetry, and that result kept (0: never)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
+}
+
 }  // namespace shapekit
