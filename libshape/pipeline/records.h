@@ -65,7 +65,7 @@ struct ConversionQuality {
   std::optional<long> genus;  // absent where mesh_info cannot tell (not a manifold)
   int flipped_faces = 0;      // against the template (eval/mesh_quality.h)
   int self_intersections = 0;
-  double cad_mirror_iou = -1;     // DeformResult::cad_mirror_iou (−1: not a symmetric conversion)
+  double cad_mirror_iou = -1;     // DeformResult::cad_mirror_iou (−1: no symmetric run)
   int flipped_before_repair = 0;  // DeformResult::flipped_before_repair
   int repair_steps = 0;           // DeformResult::repair_steps
   // DeformResult::local_repair: the thin parts' local orientation repair (deform/local_repair.h),
