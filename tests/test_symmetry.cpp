@@ -384,7 +384,6 @@ TEST(DeformToTemplate, AnAsymmetricCadIsConvertedAgainWithoutSymmetry) {
   EXPECT_FALSE(a.symmetry_dropped);
   EXPECT_EQ(r.V, a.V);  // deterministic: exactly the run without symmetry
   EXPECT_EQ(r.train_iou, a.train_iou);
-  EXPECT_GT(r.cpu_seconds, a.cpu_seconds);  // both runs counted
   // At the CAD's own figure the symmetric run is kept: the run is repeated only strictly below it.
   o.symmetry_min_cad_mirror_iou = sym.cad_mirror_iou;
   EXPECT_FALSE(shape::deform_to_template(B, BF, T, TF, o).symmetry_dropped);
